@@ -68,6 +68,16 @@ class ArmGeometry:
         base = np.broadcast_to(np.array([bx, by]), ex.shape + (2,))
         return np.stack([base, np.stack([ex, ey], -1), np.stack([hx, hy], -1)], axis=-2)
 
+    def points(self, q1: float, q2: float) -> tuple[tuple[float, float], ...]:
+        """Scalar forward kinematics: (base, elbow, hand) [m] as plain floats, for one
+        configuration ``(q1, q2)`` [rad] (the control loop's and the planners' hot path)."""
+        bx, by = self.base_xy
+        a1 = self.heading + q1
+        ex, ey = bx + self.link1 * math.cos(a1), by + self.link1 * math.sin(a1)
+        a2 = a1 + q2
+        hand = (ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2))
+        return ((bx, by), (ex, ey), hand)
+
     def hand(self, q: np.ndarray) -> np.ndarray:
         """Hand position (..., 2) [m]."""
         return self.fk(q)[..., 2, :]
@@ -180,6 +190,49 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndar
     t = np.clip(t, 0, 1)
     diff = (p0 + d1 * s[..., None]) - (q0 + d2 * t[..., None])
     return np.sqrt(np.sum(diff * diff, -1))
+
+
+def segment_distance_xy(p0, p1, q0, q1) -> float:
+    """Distance [m] between two segments given as plain ``(x, y)`` pairs: the scalar twin of
+    :func:`segment_distance` (Ericson 5.1.9), for one query on the hot path."""
+    d1x, d1y = p1[0] - p0[0], p1[1] - p0[1]
+    d2x, d2y = q1[0] - q0[0], q1[1] - q0[1]
+    rx, ry = p0[0] - q0[0], p0[1] - q0[1]
+    a = d1x * d1x + d1y * d1y
+    e = d2x * d2x + d2y * d2y
+    f = d2x * rx + d2y * ry
+    eps = 1e-15
+    if a <= eps and e <= eps:
+        return math.hypot(rx, ry)
+    if a <= eps:
+        s, t = 0.0, min(1.0, max(0.0, f / e))
+    else:
+        c = d1x * rx + d1y * ry
+        if e <= eps:
+            t, s = 0.0, min(1.0, max(0.0, -c / a))
+        else:
+            b = d1x * d2x + d1y * d2y
+            denom = a * e - b * b
+            s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > eps else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                t, s = 0.0, min(1.0, max(0.0, -c / a))
+            elif t > 1.0:
+                t, s = 1.0, min(1.0, max(0.0, (b - c) / a))
+    dx = p0[0] + d1x * s - q0[0] - d2x * t
+    dy = p0[1] + d1y * s - q0[1] - d2y * t
+    return math.hypot(dx, dy)
+
+
+def arm_clearance(arm_a: ArmGeometry, qa, arm_b: ArmGeometry, qb) -> float:
+    """Capsule clearance [m] between two arms at one configuration each: the scalar twin of
+    :func:`capsule_clearance` (plain Python floats, no numpy overhead)."""
+    pa = arm_a.points(qa[0], qa[1])
+    pb = arm_b.points(qb[0], qb[1])
+    d = min(
+        segment_distance_xy(pa[i], pa[i + 1], pb[j], pb[j + 1]) for i in range(2) for j in range(2)
+    )
+    return d - arm_a.radius - arm_b.radius
 
 
 def capsule_clearance(

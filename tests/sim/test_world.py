@@ -1,8 +1,9 @@
 import pytest
 
 from sharedtable.board import Cell, Owner, Slot
+from sharedtable.geometry import arm_clearance as clearance
 from sharedtable.sim.config import SimConfig, load_config
-from sharedtable.sim.world import clearance, simulate_episode
+from sharedtable.sim.world import simulate_episode
 
 
 def episode(layout, robot, planner="exact", seed=0, config=None):

@@ -30,7 +30,6 @@ Semantics (see ``docs/simulation.md``):
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -40,30 +39,14 @@ from sharedtable.actions import IDLE, Action
 from sharedtable.board import BoardState, Owner
 from sharedtable.conflicts import ConflictModel
 from sharedtable.game import transition
-from sharedtable.geometry import ArmGeometry
+from sharedtable.geometry import ArmGeometry, arm_clearance
 from sharedtable.layout import Layout
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.metrics import EpisodeMetrics
 from sharedtable.sim.planning import make_planner
-from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, _seg_dist
+from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.safety import SafetyMonitor
 from sharedtable.sim.trajectory import Trajectory
-
-
-def clearance(arm_a: ArmGeometry, qa, arm_b: ArmGeometry, qb) -> float:
-    """Capsule clearance [m] between two arms (plain Python, for the control loop)."""
-    pa = _points(arm_a, qa)
-    pb = _points(arm_b, qb)
-    d = min(_seg_dist(pa[i], pa[i + 1], pb[j], pb[j + 1]) for i in range(2) for j in range(2))
-    return d - arm_a.radius - arm_b.radius
-
-
-def _points(arm: ArmGeometry, q) -> tuple:
-    bx, by = arm.base_xy
-    h = arm.heading + q[0]
-    ex, ey = bx + arm.link1 * math.cos(h), by + arm.link1 * math.sin(h)
-    h2 = h + q[1]
-    return ((bx, by), (ex, ey), (ex + arm.link2 * math.cos(h2), ey + arm.link2 * math.sin(h2)))
 
 
 @dataclass
@@ -212,7 +195,7 @@ class World:
                 m.failed = True
                 break
             self._advance_human(hum, rob, dt)
-            cl = clearance(rob.arm, rob.q, hum.arm, hum.q)
+            cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
             self.monitor.update(cl)
             if not self.monitor.stopped:
                 self._advance(rob, hum, dt)
@@ -380,7 +363,7 @@ class World:
 
     def _back_off_step(self, hum: _Agent, rob: _Agent, dt: float) -> None:
         c = self.config
-        cl = clearance(rob.arm, rob.q, hum.arm, hum.q)
+        cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
         if cl > c.resume_distance_m and self.time_s >= hum.retry_at:
             hum.backoff = None
             if self._plan(hum):
@@ -388,7 +371,7 @@ class World:
             self._start_back_off(hum)
             return
         nxt = hum.backoff.at(hum.backoff_clock + dt)
-        after = clearance(rob.arm, rob.q, hum.arm, nxt)
+        after = arm_clearance(rob.arm, rob.q, hum.arm, nxt)
         if after > 0.0 and (
             after >= hum.backoff_floor - 1e-6 or self._human_may_step(hum, rob, nxt)
         ):
@@ -400,10 +383,10 @@ class World:
     def _human_may_step(self, hum: _Agent, rob: _Agent, nxt) -> bool:
         """The no-contact rule: a step is allowed if it keeps the human farther than the
         contact margin from the robot, or does not bring it closer than it already is."""
-        after = clearance(rob.arm, rob.q, hum.arm, nxt)
+        after = arm_clearance(rob.arm, rob.q, hum.arm, nxt)
         if after > self.config.contact_margin_m:
             return True
-        return after > 0.0 and after >= clearance(rob.arm, rob.q, hum.arm, hum.q) - 1e-4
+        return after > 0.0 and after >= arm_clearance(rob.arm, rob.q, hum.arm, hum.q) - 1e-4
 
     def _phase_done(self, ag: _Agent) -> None:
         if ag.phase == "reach":

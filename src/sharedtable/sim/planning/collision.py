@@ -6,7 +6,12 @@ import math
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, capsule_clearance, segment_distance
+from sharedtable.geometry import (
+    ArmGeometry,
+    capsule_clearance,
+    segment_distance,
+    segment_distance_xy,
+)
 
 
 class ArmObstacleChecker:
@@ -26,8 +31,6 @@ class ArmObstacleChecker:
         self._obs_py = [(tuple(map(float, a)), tuple(map(float, b))) for a, b in self._obs]
         self._rr = arm.radius + other.radius
         self._lim = arm.limits
-        bx, by = arm.base_xy
-        self._base = (bx, by)
 
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
@@ -60,15 +63,10 @@ class ArmObstacleChecker:
         lim = self._lim
         if not (lim[0, 0] <= q0 <= lim[0, 1] and lim[1, 0] <= q1 <= lim[1, 1]):
             return -math.inf
-        a = self.arm
-        h = a.heading + q0
-        bx, by = self._base
-        ex, ey = bx + a.link1 * math.cos(h), by + a.link1 * math.sin(h)
-        h2 = h + q1
-        hx, hy = ex + a.link2 * math.cos(h2), ey + a.link2 * math.sin(h2)
+        base, elbow, hand = self.arm.points(q0, q1)
         d = min(
-            _seg_dist(p, q, s, e)
-            for p, q in (((bx, by), (ex, ey)), ((ex, ey), (hx, hy)))
+            segment_distance_xy(p, q, s, e)
+            for p, q in ((base, elbow), (elbow, hand))
             for s, e in self._obs_py
         )
         return d - self._rr - self.margin
@@ -175,34 +173,3 @@ def path_cost(path: np.ndarray) -> float:
     if len(path) < 2:
         return 0.0
     return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-
-
-def _seg_dist(p0, p1, q0, q1) -> float:
-    """Segment-segment distance in plain Python (Ericson 5.1.9), for scalar checks."""
-    d1x, d1y = p1[0] - p0[0], p1[1] - p0[1]
-    d2x, d2y = q1[0] - q0[0], q1[1] - q0[1]
-    rx, ry = p0[0] - q0[0], p0[1] - q0[1]
-    a = d1x * d1x + d1y * d1y
-    e = d2x * d2x + d2y * d2y
-    f = d2x * rx + d2y * ry
-    eps = 1e-15
-    if a <= eps and e <= eps:
-        return math.hypot(rx, ry)
-    if a <= eps:
-        s, t = 0.0, min(1.0, max(0.0, f / e))
-    else:
-        c = d1x * rx + d1y * ry
-        if e <= eps:
-            t, s = 0.0, min(1.0, max(0.0, -c / a))
-        else:
-            b = d1x * d2x + d1y * d2y
-            denom = a * e - b * b
-            s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > eps else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                t, s = 0.0, min(1.0, max(0.0, -c / a))
-            elif t > 1.0:
-                t, s = 1.0, min(1.0, max(0.0, (b - c) / a))
-    dx = p0[0] + d1x * s - q0[0] - d2x * t
-    dy = p0[1] + d1y * s - q0[1] - d2y * t
-    return math.hypot(dx, dy)
