@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from sharedtable.conflicts import ConflictModel
+from sharedtable.kernel import run_episode
 from sharedtable.layout import load_layout
 from sharedtable.policies import make_human_policy, make_robot_policy
 from sharedtable.sim.config import SimConfig
@@ -43,7 +44,8 @@ def record_queries(lay, cfg, seeds: int) -> list:
                 return inner(start, goal, checker, rng)
 
             world.planner.plan = spy
-            world.run_episode(
+            run_episode(
+                world,
                 make_robot_policy(robot, model),
                 make_human_policy("closest", model),
                 np.random.default_rng(seed),
@@ -138,7 +140,8 @@ def main() -> None:
         for seed in range(args.episodes):
             w = World(lay, cfg, planner=name, seed=seed)
             t0 = time.perf_counter()
-            w.run_episode(
+            run_episode(
+                w,
                 make_robot_policy("supportive", model),
                 make_human_policy("closest", model),
                 np.random.default_rng(seed),

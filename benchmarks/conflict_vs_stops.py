@@ -22,9 +22,9 @@ def main() -> None:
         lay = load_layout(name)
         for robot in ("task-oriented", "supportive"):
             for seed in range(args.seeds):
-                _, met = simulate_episode(lay, robot, "closest", "exact", seed)
-                for t in met.turn_log:
-                    pred, pos = t["conflict"], t["stops"] > 0
+                _, episode = simulate_episode(lay, robot, "closest", "exact", seed)
+                for t in episode.turns:
+                    pred, pos = t.conflict, t.safety_stops > 0
                     tp += pred and pos
                     fp += pred and not pos
                     fn += pos and not pred

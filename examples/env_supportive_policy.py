@@ -15,7 +15,7 @@ import argparse
 import numpy as np
 
 from sharedtable.conflicts import ConflictModel
-from sharedtable.env import parallel_env
+from sharedtable.env import METRIC_KEYS, parallel_env
 from sharedtable.game import play
 from sharedtable.layout import load_layout
 from sharedtable.policies import make_human_policy, make_robot_policy
@@ -60,7 +60,7 @@ def main() -> None:
         model,
         np.random.default_rng(args.seed),
         max_turns=args.max_turns,
-    ).metrics()
+    ).metrics.as_dict(METRIC_KEYS)
     env_metrics = run_env(layout, args.robot, args.seed, args.max_turns)
     print(f"layout {args.layout}, robot {args.robot}, human closest, seed {args.seed}")
     print(f"{'metric':<20}{'play()':>10}{'env':>10}")

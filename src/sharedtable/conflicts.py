@@ -29,16 +29,10 @@ import numpy as np
 
 from sharedtable.board import Block, BoardState, Cell, Location, Owner, Slot
 from sharedtable.geometry import TableGeometry, capsule_clearance, segment_distance
+from sharedtable.registry import Registry
 
-MODELS: dict[str, Callable[[TableGeometry, list[Location], list[Location]], np.ndarray]] = {}
-
-
-def _register(name: str):
-    def deco(fn):
-        MODELS[name] = fn
-        return fn
-
-    return deco
+ClearanceFn = Callable[[TableGeometry, list[Location], list[Location]], np.ndarray]
+MODELS: Registry[ClearanceFn] = Registry("conflict model")
 
 
 def all_locations(geometry: TableGeometry) -> list[Location]:
@@ -62,8 +56,9 @@ def reach_poses(geometry: TableGeometry, owner: Owner, locations: list[Location]
     return out
 
 
-@_register("pose-overlap")
+@MODELS.register("pose-overlap")
 def _pose_overlap_clearance(geometry, robot_locs, human_locs) -> np.ndarray:
+    """Both arms posed by IK at their targets; capsule clearance."""
     qr = reach_poses(geometry, Owner.ROBOT, robot_locs)
     qh = reach_poses(geometry, Owner.HUMAN, human_locs)
     return capsule_clearance(
@@ -71,8 +66,9 @@ def _pose_overlap_clearance(geometry, robot_locs, human_locs) -> np.ndarray:
     )
 
 
-@_register("corridor")
+@MODELS.register("corridor")
 def _corridor_clearance(geometry, robot_locs, human_locs) -> np.ndarray:
+    """Base-to-target capsules of each reach; ignores elbows."""
     ar, ah = geometry.arm(Owner.ROBOT), geometry.arm(Owner.HUMAN)
     pr = np.array([geometry.location_xy(loc) for loc in robot_locs])
     ph = np.array([geometry.location_xy(loc) for loc in human_locs])
@@ -98,12 +94,7 @@ class ConflictModel:
         distance_m: float = 0.06,
         include_release: bool = True,
     ):
-        if model not in MODELS:
-            from sharedtable.errors import SharedTableError
-
-            raise SharedTableError(
-                f"unknown conflict model {model!r}; choose from {sorted(MODELS)}"
-            )
+        MODELS.check(model)
         self.geometry = geometry
         self.model = model
         self.distance_m = distance_m
@@ -153,7 +144,7 @@ class ConflictModel:
 @functools.lru_cache(maxsize=32)
 def _clearance_matrix(geometry: TableGeometry, model: str) -> np.ndarray:
     locs = all_locations(geometry)
-    m = MODELS[model](geometry, locs, locs)
+    m = MODELS.get(model)(geometry, locs, locs)
     m = np.where(np.isnan(m), np.inf, m)
     m.setflags(write=False)
     return m

@@ -200,14 +200,14 @@ def test_game_terminates_and_conserves_blocks(seed, robot_name):
             np.random.default_rng(seed),
         )
         results.append(res)
-        assert res.all_placed
+        assert res.metrics.all_placed
         final = res.final_state
         assert len(final.blocks) == len(lay.state.blocks)
         locs = [b.location for b in final.blocks]
         assert len(set(locs)) == len(locs)
-        assert res.robot_actions >= len(lay.state.unplaced(Owner.ROBOT))
-    assert results[0].metrics() == results[1].metrics()
-    assert results[0].history == results[1].history
+        assert res.metrics.robot_actions >= len(lay.state.unplaced(Owner.ROBOT))
+    assert results[0].metrics == results[1].metrics
+    assert results[0].turns == results[1].turns
 
 
 def test_conflict_models_are_pluggable(layouts):

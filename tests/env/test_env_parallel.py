@@ -8,7 +8,7 @@ from env_helpers import LAYOUTS, drive_parallel
 from pettingzoo.test import parallel_api_test
 
 from sharedtable.board import Owner
-from sharedtable.env import RewardConfig, parallel_env
+from sharedtable.env import METRIC_KEYS, RewardConfig, parallel_env
 from sharedtable.errors import SharedTableError
 from sharedtable.game import play
 
@@ -92,7 +92,7 @@ def test_strict_raises_and_keeps_board():
 def test_unknown_layout_backend_and_reward_key():
     with pytest.raises(SharedTableError):
         parallel_env("nope")
-    with pytest.raises(SharedTableError, match="unknown backend"):
+    with pytest.raises(SharedTableError, match="unknown engine"):
         parallel_env("fig2", backend="quantum")
     with pytest.raises(SharedTableError, match="unknown reward key"):
         parallel_env("fig2", reward={"bogus": 1})
@@ -166,7 +166,7 @@ def test_parallel_reproduces_native_play(name, robot, env_layouts):
             model,
             np.random.default_rng(seed),
             max_turns=200,
-        ).metrics()
+        ).metrics.as_dict(METRIC_KEYS)
         env = parallel_env(layout, max_turns=200)
         info = drive_parallel(env, robot, "closest", seed=seed, max_turns=200)
         assert info["metrics"] == native

@@ -1,4 +1,4 @@
-"""The sim backend (skipped while ``sharedtable.sim.world.World.step_turn`` is unavailable)."""
+"""The sim backend: the env over the simulator engine of the turn kernel."""
 
 from __future__ import annotations
 
@@ -7,14 +7,12 @@ import pytest
 from env_helpers import drive_parallel
 from pettingzoo.test import parallel_api_test
 
-world = pytest.importorskip("sharedtable.sim.world", reason="sharedtable.sim.world not importable")
-if not hasattr(world.World, "step_turn"):
-    pytest.skip("sharedtable.sim World has no step_turn yet", allow_module_level=True)
-
-from sharedtable.conflicts import ConflictModel  # noqa: E402
-from sharedtable.env import RobotEnv, parallel_env  # noqa: E402
-from sharedtable.layout import load_layout  # noqa: E402
-from sharedtable.policies import make_human_policy, make_robot_policy  # noqa: E402
+from sharedtable.conflicts import ConflictModel
+from sharedtable.env import RobotEnv, parallel_env
+from sharedtable.kernel import run_episode
+from sharedtable.layout import load_layout
+from sharedtable.policies import make_human_policy, make_robot_policy
+from sharedtable.sim.world import World
 
 
 def test_sim_parallel_api_short():
@@ -29,12 +27,13 @@ def test_sim_backend_matches_world_run_episode(name):
     env = parallel_env(name, backend="sim", max_turns=200)
     info = drive_parallel(env, "supportive", "closest", seed=seed, max_turns=200)
     # the same turns on a bare World (its seed is the env's derived backend seed)
-    w = world.World(layout, seed=env.core.backend.world.seed)
-    ref = w.run_episode(
+    w = World(layout, seed=env.core.engine.seed)
+    ref = run_episode(
+        w,
         make_robot_policy("supportive", model),
         make_human_policy("closest", model),
         np.random.default_rng(seed),
-    )
+    ).metrics
     sim = info["sim_metrics"]
     assert info["metrics"]["turns"] == ref.turns
     assert info["metrics"]["all_placed"] == ref.all_placed

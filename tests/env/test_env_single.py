@@ -71,7 +71,7 @@ def test_robot_env_reproduces_native_play(name, robot_name):
             model,
             np.random.default_rng(seed),
             max_turns=200,
-        ).metrics()
+        ).metrics.as_dict(senv.METRIC_KEYS)
         robot = make_robot_policy(robot_name, ConflictModel.for_layout(env.core.layout))
         obs, info = env.reset(seed=seed)
         robot.reset(env.board)

@@ -32,6 +32,7 @@ def _clean(d: dict) -> dict:
 def play_metrics() -> dict:
     from sharedtable.conflicts import ConflictModel
     from sharedtable.game import play
+    from sharedtable.kernel.metrics import SYMBOLIC_METRICS
     from sharedtable.layout import load_layout
     from sharedtable.policies import make_human_policy, make_robot_policy
 
@@ -48,14 +49,15 @@ def play_metrics() -> dict:
                     model,
                     np.random.default_rng(seed),
                 )
-                out[f"{lay}/{rob}/{seed}"] = res.metrics() | {
-                    "history": [h["robot"] for h in res.history]
+                out[f"{lay}/{rob}/{seed}"] = res.metrics.as_dict(SYMBOLIC_METRICS) | {
+                    "history": [t.robot.to_dict() for t in res.turns]
                 }
     return out
 
 
 def simulate_metrics() -> dict:
     from sharedtable.layout import load_layout
+    from sharedtable.sim.metrics import episode_metrics
     from sharedtable.sim.world import simulate_episode
 
     out = {}
@@ -63,10 +65,10 @@ def simulate_metrics() -> dict:
         layout = load_layout(lay)
         for rob in ROBOTS:
             for seed in range(2):
-                world, met = simulate_episode(layout, rob, "closest", "exact", seed)
-                d = _clean(met.as_dict())
+                world, episode = simulate_episode(layout, rob, "closest", "exact", seed)
+                d = _clean(episode_metrics(episode))
                 d["final_state"] = world.state.to_dict()
-                d["turn_stops"] = [t["stops"] for t in met.turn_log]
+                d["turn_stops"] = [t.safety_stops for t in episode.turns]
                 out[f"{lay}/{rob}/{seed}"] = d
     return out
 

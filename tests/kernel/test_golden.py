@@ -23,5 +23,7 @@ def recorded() -> dict:
 @pytest.mark.parametrize("section", SECTIONS)
 def test_entry_point_metrics_unchanged(section, now, recorded):
     assert now[section].keys() == recorded[section].keys()
-    for key, value in recorded[section].items():
-        assert now[section][key] == value, f"{section} {key}"
+    for key, entry in recorded[section].items():
+        # Every recorded metric keeps its value; metrics added since may appear beside them.
+        got = {k: now[section][key].get(k) for k in entry}
+        assert got == entry, f"{section} {key}"

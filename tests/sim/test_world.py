@@ -7,7 +7,9 @@ from sharedtable.sim.world import simulate_episode
 
 
 def episode(layout, robot, planner="exact", seed=0, config=None):
-    return simulate_episode(layout, robot, "closest", planner, seed, config)
+    """The world after a seeded episode and the episode's metrics."""
+    world, ep = simulate_episode(layout, robot, "closest", planner, seed, config)
+    return world, ep.metrics
 
 
 @pytest.mark.parametrize("name", ["easy", "hard"])
@@ -35,7 +37,6 @@ def test_ompl_episodes_finish(layouts, planner, name):
 def test_same_seed_same_metrics_different_seeds_differ(layouts):
     a = episode(layouts["hard"], "task-oriented", seed=5)[1].as_dict()
     b = episode(layouts["hard"], "task-oriented", seed=5)[1].as_dict()
-    a.pop("planning_time_s"), b.pop("planning_time_s")
     assert a == b
     times = {episode(layouts["hard"], "task-oriented", seed=s)[1].task_time_s for s in range(6)}
     assert len(times) > 1

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from sharedtable.conflicts import ConflictModel
+from sharedtable.kernel import run_episode
 from sharedtable.policies import make_human_policy, make_robot_policy
 from sharedtable.sim.world import World
 
@@ -15,7 +16,8 @@ def fig2_episode(layouts):
     lay = layouts["fig2"]
     model = ConflictModel.for_layout(lay)
     world = World(lay, planner="exact", seed=0, log_steps=True)
-    world.run_episode(
+    run_episode(
+        world,
         make_robot_policy("task-oriented", model),
         make_human_policy("closest", model),
         np.random.default_rng(0),

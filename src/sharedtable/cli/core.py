@@ -73,6 +73,7 @@ def play(
 
     from sharedtable.conflicts import ConflictModel
     from sharedtable.game import play as play_game
+    from sharedtable.kernel.metrics import SYMBOLIC_METRICS
     from sharedtable.policies import make_human_policy, make_robot_policy
 
     lay = _load(layout)
@@ -80,15 +81,16 @@ def play(
     r = make_robot_policy(robot, model)
     h = make_human_policy(human, model)
     res = play_game(lay.state, r, h, model, np.random.default_rng(seed), max_turns=max_turns)
+    metrics = res.metrics.as_dict(SYMBOLIC_METRICS)
     if as_json:
-        out = res.metrics() | {
+        out = metrics | {
             "layout": lay.name,
             "robot": robot,
             "human": human,
             "seed": seed,
-            "history": res.history,
+            "history": res.turn_log(timed=False),
         }
         typer.echo(json.dumps(out))
         return
-    for k, v in res.metrics().items():
+    for k, v in metrics.items():
         typer.echo(f"{k:20s} {v}")

@@ -32,7 +32,7 @@ def simulate(
     from sharedtable.errors import SharedTableError
     from sharedtable.layout import load_layout
     from sharedtable.sim.config import load_config
-    from sharedtable.sim.metrics import METRIC_KEYS
+    from sharedtable.sim.metrics import METRIC_KEYS, episode_metrics
     from sharedtable.sim.world import simulate_episode
 
     lay = load_layout(layout)
@@ -40,12 +40,12 @@ def simulate(
     for out in (log, steps):
         if out is not None and out.exists() and not force:
             raise SharedTableError(f"{out} exists; pass --force to overwrite it")
-    world, met = simulate_episode(
+    world, episode = simulate_episode(
         lay, robot, human, planner, seed, cfg, log_steps=steps is not None
     )
-    d = met.as_dict()
+    d = episode_metrics(episode)
     if log is not None:
-        log.write_text("".join(json.dumps(t) + "\n" for t in met.turn_log))
+        log.write_text("".join(json.dumps(t) + "\n" for t in episode.turn_log()))
     if steps is not None:
         with steps.open("w") as fh:
             for st in world.steps:

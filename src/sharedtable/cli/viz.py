@@ -52,7 +52,8 @@ def render(
 
     check_animation_path(out)  # MP4 without ffmpeg fails here, before the episode runs
     cfg = load_config(config, set_)
-    world, met = simulate_episode(lay, robot, human, planner, seed, cfg, log_steps=True)
+    world, episode = simulate_episode(lay, robot, human, planner, seed, cfg, log_steps=True)
+    met = episode.metrics
     title = f"{lay.name}: {robot} robot"
     animate_episode(lay, world.steps, out, fps=fps, stride=stride or None, config=cfg, title=title)
     typer.echo(

@@ -6,16 +6,15 @@
 * Gymnasium ids ``sharedtable/SharedTable-{fig2,easy,hard}-v0`` (RobotEnv) are registered on
   import of this package.
 
-Modules: ``spaces`` (action table, observation encoding), ``rewards``, ``backends``
-(symbolic game / arm simulator), ``core`` (the episode both envs share), ``parallel``,
-``single``, ``render``. Everything is documented in ``docs/env.md``.
+Modules: ``spaces`` (action table, observation encoding), ``rewards``, ``core`` (the episode
+both envs share, over an engine of the turn kernel: ``backend="symbolic"`` or ``"sim"``),
+``parallel``, ``single``, ``render``. Everything is documented in ``docs/env.md``.
 """
 
 from __future__ import annotations
 
 import gymnasium
 
-from sharedtable.env.backends import BACKENDS, SimBackend, SymbolicBackend, TurnResult
 from sharedtable.env.core import METRIC_KEYS, EnvCore
 from sharedtable.env.parallel import SharedTableParallelEnv, parallel_env
 from sharedtable.env.rewards import RewardConfig
@@ -39,7 +38,6 @@ register_envs()
 
 __all__ = [
     "AGENTS",
-    "BACKENDS",
     "BUILTIN_LAYOUTS",
     "ENV_IDS",
     "METRIC_KEYS",
@@ -48,9 +46,6 @@ __all__ = [
     "RewardConfig",
     "RobotEnv",
     "SharedTableParallelEnv",
-    "SimBackend",
-    "SymbolicBackend",
-    "TurnResult",
     "parallel_env",
     "register_envs",
 ]

@@ -15,14 +15,14 @@ import numpy as np
 from sharedtable.actions import IDLE, Action
 from sharedtable.board import BoardState, Owner
 from sharedtable.conflicts import ConflictModel
-from sharedtable.env.backends import TurnResult, make_backend
 from sharedtable.env.rewards import RewardConfig, turn_reward
 from sharedtable.env.spaces import ActionTable, BoardMirror
 from sharedtable.errors import SharedTableError
-from sharedtable.game import GameResult
+from sharedtable.kernel import ENGINES, EpisodeMetrics, TurnOutcome
+from sharedtable.kernel.metrics import SYMBOLIC_METRICS
 from sharedtable.layout import Layout, load_layout
 
-METRIC_KEYS = GameResult.METRICS  # the native game's metrics, reported in infos
+METRIC_KEYS = SYMBOLIC_METRICS  # the kernel's turn counts, reported in infos
 
 
 def resolve_layout(layout: str | Path | Layout) -> Layout:
@@ -33,15 +33,19 @@ def resolve_layout(layout: str | Path | Layout) -> Layout:
 class EnvCore:
     """One episode of the shared-table game behind a discrete action table.
 
+    The turns are executed by an engine of the turn kernel (``backend``: a name of
+    :data:`sharedtable.kernel.ENGINES`); the core adds only the action indexing, the
+    observation mirror and the rewards.
+
     Args:
         layout: built-in name (``fig2``, ``easy``, ``hard``), TOML path, or :class:`Layout`.
-        backend: ``"symbolic"`` or ``"sim"``.
+        backend: an engine name: ``"symbolic"`` or ``"sim"``.
         max_turns: truncation limit (turns).
         reward: a :class:`RewardConfig`, a dict of overrides, or None for the defaults.
         strict: raise :class:`SharedTableError` on an infeasible or out-of-range action index
             (default: treat it as idle and report ``invalid_action=True``).
         supportive_agents: agents whose table includes supportive moves of the other's blocks.
-        backend_options: passed to the backend (sim: ``config``, ``planner``).
+        backend_options: passed to the engine (sim: ``config``, ``planner``).
     """
 
     def __init__(
@@ -64,27 +68,41 @@ class EnvCore:
             raise SharedTableError(f"unknown agent(s) in supportive_agents: {sorted(bad)}")
         init = self.layout.state
         self.tables = {o: ActionTable(init, o, o.value in supportive) for o in Owner}
-        self.backend = make_backend(backend, self.layout, self.model, **(backend_options or {}))
+        options = {k: v for k, v in (backend_options or {}).items() if v is not None}
+        if backend == "symbolic" and options:
+            raise SharedTableError(
+                f"backend 'symbolic' takes no options, got {', '.join(sorted(options))}"
+            )
+        self.engine = ENGINES.get(backend)(self.layout, **options)
         self.max_turns = int(max_turns)
         self.reward = RewardConfig.from_any(reward)
         self.strict = bool(strict)
         self.mirror = BoardMirror(init, self.tables)
         self._block_index = {b.id: i for i, b in enumerate(init.blocks)}
         self.state: BoardState = init
-        self.turns = 0
-        self.metrics: dict[str, Any] = {}
         self.reset(None)
 
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None) -> None:
-        """Back to the layout's initial board (``seed`` goes to the backend)."""
-        self.state = self.backend.reset(seed)
+        """Back to the layout's initial board (``seed`` goes to the engine)."""
+        self.state = self.engine.reset(0 if seed is None else seed)
         self.mirror.reset(self.state)
-        self.turns = 0
-        self.time_s = 0.0
-        self.failed = False
-        self.metrics = dict.fromkeys(METRIC_KEYS, 0)
-        self.metrics["all_placed"] = self.state.done()
+        self.episode = EpisodeMetrics(all_placed=self.state.done())
+
+    @property
+    def turns(self) -> int:
+        return self.episode.turns
+
+    @property
+    def failed(self) -> bool:
+        """The engine hit its time limit (the simulator's ``max_episode_s``)."""
+        return self.episode.failed
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The kernel's turn counts so far (:data:`METRIC_KEYS`)."""
+        d = self.episode.as_dict()
+        return {k: d[k] for k in METRIC_KEYS}
 
     def left(self, owner: Owner) -> int:
         """Unplaced blocks of ``owner``."""
@@ -130,8 +148,8 @@ class EnvCore:
 
     def step_actions(
         self, robot: Action, human: Action, invalid: dict[Owner, bool] | None = None
-    ) -> tuple[dict[Owner, float], dict[str, Any], TurnResult]:
-        """Play one turn of two core actions; returns per-agent rewards, the info, the result.
+    ) -> tuple[dict[Owner, float], dict[str, Any], TurnOutcome]:
+        """Play one turn of two core actions; returns per-agent rewards, the info, the outcome.
 
         Args:
             robot: the robot's action (IDLE when it has nothing to do).
@@ -141,40 +159,24 @@ class EnvCore:
         invalid = invalid or {}
         cfg = self.reward
         left = self.mirror.left
+        before = {o: left[o] for o in Owner}
         if cfg.shared:
-            team = left[Owner.ROBOT] + left[Owner.HUMAN] > 0
+            team = before[Owner.ROBOT] + before[Owner.HUMAN] > 0
             active = {Owner.ROBOT: team, Owner.HUMAN: team}
-            before = left[Owner.ROBOT] + left[Owner.HUMAN]
         else:
-            active = {Owner.ROBOT: left[Owner.ROBOT] > 0, Owner.HUMAN: left[Owner.HUMAN] > 0}
-            before_r, before_h = left[Owner.ROBOT], left[Owner.HUMAN]
-        res = self.backend.step(self.state, robot, human)
+            active = {o: before[o] > 0 for o in Owner}
+        res = self.engine.step(robot, human)
         self.state = res.state
-        mirror = self.mirror
         if res.human_done:
-            mirror.move(self._block_index[human.block], human.target)
+            self.mirror.move(self._block_index[human.block], human.target)
         if res.robot_done:
-            mirror.move(self._block_index[robot.block], robot.target)
-        self.failed = res.failed
-        self.turns += 1
-        self.time_s += res.duration_s
-        m = self.metrics
-        m["turns"] = self.turns
-        m["robot_actions"] += res.robot_done
-        m["human_actions"] += res.human_done
-        m["supportive_actions"] += res.robot_done and robot.kind == "supportive"
-        m["contentions"] += res.contention
-        m["conflicting_turns"] += res.conflict
-        m["all_placed"] = left[Owner.ROBOT] == 0 and left[Owner.HUMAN] == 0
+            self.mirror.move(self._block_index[robot.block], robot.target)
+        self.episode.record(res)
+        placed_by = {o: before[o] - left[o] for o in Owner}
         if cfg.shared:
-            placed = before - left[Owner.ROBOT] - left[Owner.HUMAN]
-            placed_by = {Owner.ROBOT: placed, Owner.HUMAN: placed}
-        else:
-            placed_by = {
-                Owner.ROBOT: before_r - left[Owner.ROBOT],
-                Owner.HUMAN: before_h - left[Owner.HUMAN],
-            }
-        timed = self.backend.timed
+            team_placed = placed_by[Owner.ROBOT] + placed_by[Owner.HUMAN]
+            placed_by = {o: team_placed for o in Owner}
+        timed = self.engine.timed
         rewards = {
             o: turn_reward(
                 cfg,
@@ -190,24 +192,31 @@ class EnvCore:
             )
             for o in (Owner.ROBOT, Owner.HUMAN)
         }
+        info = self._info(res)
+        return rewards, info, res
+
+    def _info(self, res: TurnOutcome | None) -> dict[str, Any]:
+        """The info dict after a turn (``res``) or after a reset (None)."""
         info: dict[str, Any] = {
             "turn": self.turns,
-            "robot_action": robot,
-            "human_action": human,
-            "robot_done": res.robot_done,
-            "human_done": res.human_done,
-            "contention": res.contention,
-            "conflict": res.conflict,
-            "metrics": dict(m),
+            "robot_action": res.robot if res else IDLE,
+            "human_action": res.human if res else IDLE,
+            "robot_done": res.robot_done if res else False,
+            "human_done": res.human_done if res else False,
+            "contention": res.contention if res else False,
+            "conflict": res.conflict if res else False,
+            "metrics": self.metrics,
         }
-        if timed:
-            info["duration_s"] = res.duration_s
-            info["safety_stops"] = res.safety_stops
-            info["collisions"] = res.collisions
-            info["time_s"] = self.time_s
-            info["sim_failed"] = res.failed
-            info["sim_metrics"] = self.backend.metrics()
-        return rewards, info, res
+        if self.engine.timed:
+            info["duration_s"] = res.duration_s if res else 0.0
+            info["safety_stops"] = res.safety_stops if res else 0
+            info["collisions"] = res.collisions if res else 0
+            info["time_s"] = self.engine.time_s
+            info["sim_failed"] = self.failed
+            info["sim_metrics"] = (
+                self.episode.as_dict() | self.engine.diagnostics() | {"time_s": self.engine.time_s}
+            )
+        return info
 
     # ------------------------------------------------------------- observation
     def observe(self, owner: Owner) -> dict[str, np.ndarray]:
@@ -227,26 +236,7 @@ class EnvCore:
 
     def reset_info(self) -> dict[str, Any]:
         """The info of a fresh episode."""
-        info: dict[str, Any] = {
-            "turn": 0,
-            "robot_action": IDLE,
-            "human_action": IDLE,
-            "robot_done": False,
-            "human_done": False,
-            "contention": False,
-            "conflict": False,
-            "metrics": dict(self.metrics),
-        }
-        if self.backend.timed:
-            info.update(
-                duration_s=0.0,
-                safety_stops=0,
-                collisions=0,
-                time_s=0.0,
-                sim_failed=False,
-                sim_metrics=self.backend.metrics(),
-            )
-        return info
+        return self._info(None)
 
     def render_frame(self) -> np.ndarray:
         """An RGB frame of the current board (lazy matplotlib import)."""

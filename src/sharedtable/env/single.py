@@ -8,7 +8,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from sharedtable.actions import IDLE
 from sharedtable.board import Owner
 from sharedtable.env.core import EnvCore
 from sharedtable.env.render import (
@@ -20,6 +19,7 @@ from sharedtable.env.render import (
 )
 from sharedtable.env.spaces import AGENTS, observation_space
 from sharedtable.errors import SharedTableError
+from sharedtable.kernel.episode import act_or_idle
 from sharedtable.layout import Layout
 from sharedtable.policies import make_human_policy
 
@@ -118,7 +118,7 @@ class RobotEnv(RenderingMixin, gym.Env):
         core = self.core
         robot, invalid = core.resolve(Owner.ROBOT, action)
         state = core.state
-        human = self.human.act(state, self.np_random) if core.left(Owner.HUMAN) else IDLE
+        human = act_or_idle(self.human, Owner.HUMAN, state, self.np_random)
         rewards, info, _ = core.step_actions(robot, human, {Owner.ROBOT: invalid})
         if self.terminate_on == "all":
             terminated = core.all_placed

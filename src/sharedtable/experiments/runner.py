@@ -22,13 +22,15 @@ def _layout(name: str):
 
 def execute_run(run: Run, experiment: str = "") -> dict:
     """Simulate one run; returns its results row (metrics, seed, parameters, version)."""
-    from sharedtable.sim.metrics import METRIC_KEYS
+    from sharedtable.sim.metrics import METRIC_KEYS, episode_metrics
     from sharedtable.sim.world import simulate_episode
 
     c = run.condition
     t0 = time.perf_counter()
-    _, met = simulate_episode(_layout(c.layout), c.robot, c.human, c.planner, run.seed, c.config)
-    d = met.as_dict()
+    _, episode = simulate_episode(
+        _layout(c.layout), c.robot, c.human, c.planner, run.seed, c.config
+    )
+    d = episode_metrics(episode)
     row = {
         "experiment": experiment,
         "layout": c.layout,

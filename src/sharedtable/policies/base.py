@@ -10,7 +10,7 @@ import numpy as np
 from sharedtable.actions import Action
 from sharedtable.board import BoardState
 from sharedtable.conflicts import ConflictModel
-from sharedtable.errors import SharedTableError
+from sharedtable.registry import Registry
 
 
 class Policy(Protocol):
@@ -26,34 +26,26 @@ class Policy(Protocol):
 
 
 PolicyFactory = Callable[[ConflictModel], Policy]
-ROBOT_POLICIES: dict[str, PolicyFactory] = {}
-HUMAN_POLICIES: dict[str, PolicyFactory] = {}
+ROBOT_POLICIES: Registry[PolicyFactory] = Registry("robot policy")
+HUMAN_POLICIES: Registry[PolicyFactory] = Registry("human policy")
 
 
-def register(registry: dict[str, PolicyFactory], name: str):
-    """Class decorator: make ``cls(model)`` available under ``name``."""
+def register(registry: Registry[PolicyFactory], name: str):
+    """Class decorator: make ``cls(model)`` available under ``name`` (``cls.name`` is set)."""
 
     def deco(cls):
-        registry[name] = cls
+        registry.register(name, cls)
         cls.name = name
         return cls
 
     return deco
 
 
-def _make(registry: dict[str, PolicyFactory], kind: str, name: str, model: ConflictModel) -> Policy:
-    if name not in registry:
-        raise SharedTableError(
-            f"unknown {kind} policy {name!r}; choose from {', '.join(sorted(registry))}"
-        )
-    return registry[name](model)
-
-
 def make_robot_policy(name: str, model: ConflictModel) -> Policy:
     """A registered robot policy by name (``task-oriented``, ``supportive``)."""
-    return _make(ROBOT_POLICIES, "robot", name, model)
+    return ROBOT_POLICIES.get(name)(model)
 
 
 def make_human_policy(name: str, model: ConflictModel) -> Policy:
     """A registered human policy by name (``closest``)."""
-    return _make(HUMAN_POLICIES, "human", name, model)
+    return HUMAN_POLICIES.get(name)(model)

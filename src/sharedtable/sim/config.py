@@ -12,7 +12,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from sharedtable import datafiles
 from sharedtable.errors import SharedTableError
@@ -60,6 +60,21 @@ class SimConfig(BaseModel):
     retract_when_waiting: bool = Field(
         True, description="an agent that finished its action early returns to its rest pose"
     )
+    human_motion: str = Field(
+        "back-off", description="how the simulated human avoids the robot (a registered model)"
+    )
+
+    @field_validator("human_motion")
+    @classmethod
+    def _known_human_motion(cls, name: str) -> str:
+        from sharedtable.sim.human_motion import HUMAN_MOTIONS
+
+        if name not in HUMAN_MOTIONS:
+            raise ValueError(
+                f"unknown human motion model {name!r}; choose from "
+                f"{', '.join(HUMAN_MOTIONS.names())}"
+            )
+        return name
 
     @model_validator(mode="after")
     def _thresholds(self) -> SimConfig:

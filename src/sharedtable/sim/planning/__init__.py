@@ -16,7 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
-from sharedtable.errors import SharedTableError
+from sharedtable.registry import Registry
 from sharedtable.sim.planning.collision import ArmObstacleChecker, densify, path_cost
 
 
@@ -50,22 +50,38 @@ class Planner(Protocol):
     ) -> PlanResult: ...
 
 
-PLANNERS = ("exact", "ompl-rrtstar", "ompl-rrtconnect")
+PLANNERS: Registry = Registry("planner")
+
+
+@PLANNERS.register("exact")
+def _exact(config) -> Planner:
+    """2-DOF grid Dijkstra + shortcutting, deterministic (default)."""
+    from sharedtable.sim.planning.exact import ExactGridPlanner
+
+    return ExactGridPlanner(grid=config.exact_grid, step=config.collision_step_rad)
+
+
+@PLANNERS.register("ompl-rrtstar")
+def _rrtstar(config) -> Planner:
+    """OMPL RRT* (the paper's planner), seeded, a budget of collision checks."""
+    from sharedtable.sim.planning.ompl_backend import OmplPlanner
+
+    return OmplPlanner("rrtstar", budget_s=config.rrtstar_time_s, step=config.collision_step_rad)
+
+
+@PLANNERS.register("ompl-rrtconnect")
+def _rrtconnect(config) -> Planner:
+    """OMPL RRTConnect + path simplification, seeded."""
+    from sharedtable.sim.planning.ompl_backend import OmplPlanner
+
+    return OmplPlanner(
+        "rrtconnect", budget_s=config.rrtconnect_time_s, step=config.collision_step_rad
+    )
 
 
 def make_planner(name: str, config) -> Planner:
-    """A planner by name, configured from a :class:`~sharedtable.sim.config.SimConfig`."""
-    if name == "exact":
-        from sharedtable.sim.planning.exact import ExactGridPlanner
-
-        return ExactGridPlanner(grid=config.exact_grid, step=config.collision_step_rad)
-    if name in ("ompl-rrtstar", "ompl-rrtconnect"):
-        from sharedtable.sim.planning.ompl_backend import OmplPlanner
-
-        algo = "rrtstar" if name == "ompl-rrtstar" else "rrtconnect"
-        budget = config.rrtstar_time_s if algo == "rrtstar" else config.rrtconnect_time_s
-        return OmplPlanner(algo, budget_s=budget, step=config.collision_step_rad)
-    raise SharedTableError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
+    """A registered planner by name, configured from a ``SimConfig``."""
+    return PLANNERS.get(name)(config)
 
 
 __all__ = ["PLANNERS", "ArmObstacleChecker", "PlanResult", "Planner", "densify", "make_planner"]

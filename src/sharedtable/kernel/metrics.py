@@ -1,0 +1,109 @@
+"""Episode metrics, each defined once, from the turns an engine reports (``docs/metrics.md``).
+
+Counts (every engine):
+
+* ``turns``: turns played;
+* ``robot_actions`` / ``human_actions``: actions that took effect (their block reached its target);
+* ``supportive_actions``: the robot's supportive actions that took effect;
+* ``human_supportive_actions``: the human's moves of robot blocks that took effect;
+* ``contentions``: turns in which both named the same block or target cell (the robot yielded);
+* ``conflicting_turns``: turns whose two reaches conflict under the conflict model;
+* ``safety_stops``, ``collisions``: robot halts by the safety monitor, contact episodes
+  (0 in the symbolic game, which has no arms).
+
+Times (timed engines; seconds of the engine's clock):
+
+* ``robot_time_s``: when the robot released its last block that took effect;
+* ``human_time_s``: when the human released its last block that took effect;
+* ``task_time_s``: the slower of the two (the paper's "Task Time"); the elapsed time when the
+  episode failed (time limit);
+* ``human_idle_ratio``: the human's waiting time divided by ``human_time_s``. The human waits
+  when it has released its block of a turn but the turn goes on (the robot is still busy), and
+  it still has blocks to move: the paper's "time the human waited for the robot to complete an
+  action before they could start the next one".
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from sharedtable.board import Owner
+from sharedtable.kernel.turn import TurnOutcome
+
+SYMBOLIC_METRICS = (
+    "turns",
+    "robot_actions",
+    "human_actions",
+    "supportive_actions",
+    "contentions",
+    "conflicting_turns",
+    "all_placed",
+)
+TIMED_METRICS = (
+    "task_time_s",
+    "robot_time_s",
+    "human_time_s",
+    "safety_stops",
+    "collisions",
+    "supportive_actions",
+    "contentions",
+    "human_idle_ratio",
+)
+
+
+@dataclass
+class EpisodeMetrics:
+    """The metrics of one episode (see the module docstring for each definition)."""
+
+    turns: int = 0
+    robot_actions: int = 0
+    human_actions: int = 0
+    supportive_actions: int = 0
+    human_supportive_actions: int = 0
+    contentions: int = 0
+    conflicting_turns: int = 0
+    safety_stops: int = 0
+    collisions: int = 0
+    robot_time_s: float = 0.0  # [s]
+    human_time_s: float = 0.0  # [s]
+    task_time_s: float = 0.0  # [s]
+    human_wait_s: float = 0.0  # [s]
+    human_idle_ratio: float = 0.0
+    elapsed_s: float = 0.0  # [s] the engine's clock at the end
+    all_placed: bool = False
+    failed: bool = False
+
+    def record(self, turn: TurnOutcome) -> None:
+        """Add one turn."""
+        self.turns += 1
+        self.robot_actions += turn.robot_done
+        self.human_actions += turn.human_done
+        self.supportive_actions += turn.robot_done and turn.robot.kind == "supportive"
+        self.human_supportive_actions += turn.human_done and turn.human.kind == "supportive"
+        self.contentions += turn.contention
+        self.conflicting_turns += turn.conflict
+        self.safety_stops += turn.safety_stops
+        self.collisions += turn.collisions
+        if turn.robot_done and turn.robot_release_s is not None:
+            self.robot_time_s = turn.robot_release_s
+        if turn.human_done and turn.human_release_s is not None:
+            self.human_time_s = turn.human_release_s
+            if not turn.state.done(Owner.HUMAN):
+                self.human_wait_s += turn.human_wait_s
+        self.elapsed_s = turn.end_s
+        self.failed = self.failed or turn.failed
+        self.all_placed = turn.state.done()
+        self.task_time_s = (
+            self.elapsed_s if self.failed else max(self.robot_time_s, self.human_time_s)
+        )
+        self.human_idle_ratio = (
+            self.human_wait_s / self.human_time_s if self.human_time_s > 0 else 0.0
+        )
+
+    def as_dict(self, keys: tuple[str, ...] | None = None) -> dict:
+        """All metrics, or only ``keys`` (in that order)."""
+        d = asdict(self)
+        return d if keys is None else {k: d[k] for k in keys}
+
+
+EPISODE_METRICS = tuple(EpisodeMetrics.__dataclass_fields__)

@@ -1,0 +1,111 @@
+"""How the simulated human arm moves: a registered, swappable modelling assumption.
+
+The simulated human never stops for safety (the robot does). What it does when its path is
+blocked by the robot is a model, chosen by name (``SimConfig.human_motion``):
+
+``back-off`` (default)
+    It does not walk into the robot: if its next step would bring it within
+    ``contact_margin_m`` of the robot (and closer than it already is), it re-plans from where
+    it is around the robot's current pose; if that fails, it backs off towards its rest pose,
+    and once farther than the resume distance it retries its goal every ``replan_wait_s``
+    (no deadlock: at rest it is farther than the resume distance from the robot anywhere on
+    the table).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from sharedtable.geometry import arm_clearance
+from sharedtable.registry import Registry
+from sharedtable.sim.config import SimConfig
+from sharedtable.sim.motion import ArmMotion, MotionPlanner, PhaseMachine
+from sharedtable.sim.planning.collision import ArmObstacleChecker
+from sharedtable.sim.trajectory import Trajectory
+
+
+class HumanMotionModel(Protocol):
+    """One control step of the simulated human arm."""
+
+    def start_turn(self) -> None:
+        """Forget per-turn state (a new action begins)."""
+
+    def step(self, hum: ArmMotion, rob: ArmMotion, dt: float, now: float) -> str | None:
+        """Advance the human by ``dt`` [s] at world time ``now`` [s]; returns the id of a block
+        it released in this step, else None."""
+
+
+HUMAN_MOTIONS: Registry[type] = Registry("human motion model")
+
+
+@HUMAN_MOTIONS.register("back-off")
+class BackOffHuman:
+    """Re-plan around the robot, else back off towards rest (see the module docstring)."""
+
+    def __init__(self, phases: PhaseMachine, motion: MotionPlanner, config: SimConfig) -> None:
+        self.phases = phases
+        self.motion = motion
+        self.config = config
+        self.backoff: Trajectory | None = None  # the retreat path while blocked
+        self.backoff_clock = 0.0  # [s]
+        self.backoff_floor = 0.0  # [m] clearance the retreat path was planned to keep
+
+    def start_turn(self) -> None:
+        self.backoff = None
+
+    def step(self, hum: ArmMotion, rob: ArmMotion, dt: float, now: float) -> str | None:
+        if not hum.phase.moving:
+            return self.phases.advance(hum, rob, dt, now)
+        if self.backoff is not None:
+            self._back_off_step(hum, rob, dt, now)
+            return None
+        if hum.traj is None:  # a failed plan: back off instead of standing in the way
+            if now >= hum.retry_at and self.motion.plan_phase(hum, rob, now):
+                return None
+            self._start_back_off(hum, rob, now)
+            return None
+        nxt = hum.traj.at(hum.clock + dt)
+        if self._may_step(hum, rob, nxt):
+            return self.phases.advance(hum, rob, dt, now)
+        # Blocked: a detour from here whose first step is allowed, else back off.
+        if self.motion.plan_phase(hum, rob, now) and self._may_step(hum, rob, hum.traj.at(dt)):
+            return None
+        self._start_back_off(hum, rob, now)
+        return None
+
+    def _start_back_off(self, hum: ArmMotion, rob: ArmMotion, now: float) -> None:
+        checker = ArmObstacleChecker(hum.arm, rob.arm, np.array(rob.q), 0.0).relaxed_for(
+            np.array(hum.q)
+        )
+        res = self.motion.first_path(hum.q, self.motion.rest_goals(hum), checker)
+        path = res.path if res is not None and res.ok else np.array([hum.q, hum.q])
+        self.backoff = Trajectory(path, hum.speed)
+        self.backoff_floor = checker.margin  # the path keeps at least this clearance
+        self.backoff_clock = 0.0
+        hum.retry_at = now + self.config.replan_wait_s
+
+    def _back_off_step(self, hum: ArmMotion, rob: ArmMotion, dt: float, now: float) -> None:
+        cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
+        if cl > self.config.resume_distance_m and now >= hum.retry_at:
+            self.backoff = None
+            if self.motion.plan_phase(hum, rob, now):
+                return
+            self._start_back_off(hum, rob, now)
+            return
+        nxt = self.backoff.at(self.backoff_clock + dt)
+        after = arm_clearance(rob.arm, rob.q, hum.arm, nxt)
+        if after > 0.0 and (after >= self.backoff_floor - 1e-6 or self._may_step(hum, rob, nxt)):
+            self.backoff_clock += dt
+            hum.q = nxt
+        elif now >= hum.retry_at:  # stuck on the retreat path: plan a new one from here
+            self._start_back_off(hum, rob, now)
+
+    def _may_step(self, hum: ArmMotion, rob: ArmMotion, nxt) -> bool:
+        """The no-contact rule: a step is allowed if it keeps the human farther than the
+        contact margin from the robot, or does not bring it closer than it already is."""
+        after = arm_clearance(rob.arm, rob.q, hum.arm, nxt)
+        if after > self.config.contact_margin_m:
+            return True
+        return after > 0.0 and after >= arm_clearance(rob.arm, rob.q, hum.arm, hum.q) - 1e-4

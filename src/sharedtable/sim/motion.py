@@ -1,0 +1,215 @@
+"""Per-arm motion: the phases of one pick-and-place action and their planning.
+
+An action runs through :class:`Phase` ``REACH -> GRASP -> CARRY -> RELEASE``; an agent that
+finished early (or has nothing to do) ``RETRACT``\\ s to its rest pose and then ``WAITS``. Each
+moving phase is planned in joint space when it starts (:class:`MotionPlanner`), around the
+other arm as it stands, and followed at the arm's joint speed (:class:`Trajectory`). A query
+with no solution is retried after ``replan_wait_s``.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from sharedtable.actions import IDLE, Action
+from sharedtable.board import Owner
+from sharedtable.geometry import ArmGeometry, TableGeometry
+from sharedtable.sim.config import SimConfig
+from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
+from sharedtable.sim.trajectory import Trajectory
+
+
+class Phase(enum.Enum):
+    """Where an arm is in its action."""
+
+    REACH = "reach"
+    GRASP = "grasp"
+    CARRY = "carry"
+    RELEASE = "release"
+    RETRACT = "retract"
+    WAITING = "waiting"
+
+    @property
+    def moving(self) -> bool:
+        """A phase that follows a planned trajectory."""
+        return self in (Phase.REACH, Phase.CARRY, Phase.RETRACT)
+
+    @property
+    def dwelling(self) -> bool:
+        """A phase that stands still for a dwell time."""
+        return self in (Phase.GRASP, Phase.RELEASE)
+
+
+@dataclass
+class ArmMotion:
+    """One arm's execution state within a turn (mutable)."""
+
+    owner: Owner
+    arm: ArmGeometry
+    speed: float  # [rad/s] joint speed limit
+    rest: tuple[float, float]  # [rad] rest configuration
+    q: tuple[float, float]  # [rad] current configuration
+    action: Action = IDLE
+    phase: Phase = Phase.WAITING
+    traj: Trajectory | None = None
+    clock: float = 0.0  # [s] time into the current phase
+    retry_at: float = -1.0  # [s] world time of the next planning attempt (blocked query)
+    released: bool = True  # the action of this turn is complete
+    held_block: str | None = None
+
+    def start(self, action: Action) -> None:
+        """Begin a turn's action (``IDLE``: retract and wait)."""
+        self.action = action
+        self.released = action.is_idle
+        self.held_block = None
+        self.retry_at = -1.0
+
+
+class MotionPlanner:
+    """Plans each moving phase of either arm around the other (one planner, one stream).
+
+    The robot also keeps clear of the human's *rest* pose by the resume distance (+5 mm), so a
+    robot can never be stopped by a resting human (no deadlock by construction). A start already
+    inside the inflated obstacle shrinks the margin to the start's clearance
+    (:meth:`ArmObstacleChecker.relaxed_for`).
+
+    Args:
+        geometry: the table and arms.
+        config: the simulator parameters.
+        planner: a joint-space planner (``plan(start, goal, checker, rng)``).
+        rng: the planners' generator.
+    """
+
+    def __init__(self, geometry: TableGeometry, config: SimConfig, planner, rng) -> None:
+        self.geometry = geometry
+        self.config = config
+        self.planner = planner
+        self.rng = rng
+        self.replans = 0
+        self.planning_time_s = 0.0  # [s] wall-clock time spent planning
+
+    def checker(self, ag: ArmMotion, other: ArmMotion):
+        """The obstacle constraint of ``ag``'s next motion."""
+        margin = self.config.planning_margin_for(ag.owner is Owner.ROBOT)
+        checker = ArmObstacleChecker(ag.arm, other.arm, np.array(other.q), margin)
+        if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
+            keep_out = self.config.resume_distance_m + 0.005
+            checker = AllOf(
+                [checker, ArmObstacleChecker(ag.arm, other.arm, np.array(other.rest), keep_out)]
+            )
+        return checker.relaxed_for(np.array(ag.q))
+
+    def goal_configs(self, ag: ArmMotion) -> list[np.ndarray]:
+        """IK goals for the agent's current phase, preferred branch first."""
+        if ag.phase is Phase.RETRACT:
+            return [np.array(ag.rest)]
+        loc = ag.action.source if ag.phase is Phase.REACH else ag.action.target
+        xy = self.geometry.location_xy(loc)
+        q_now = np.array(ag.q)
+        pref = ag.arm.choose_ik(xy, reference=q_now)
+        sols = [pref] + [s for s in ag.arm.ik(xy) if not np.allclose(s, pref)]
+        goals = []
+        for s in sols:  # each branch: its windings, the one nearest the current q1 first
+            goals += sorted(ag.arm.ik_variants(s), key=lambda v: abs(v[0] - q_now[0]))
+        return goals
+
+    def rest_goals(self, ag: ArmMotion) -> list[np.ndarray]:
+        """Rest = the rest *hand position*, on whichever elbow branch (and winding) is nearest
+        the current configuration: retracting never flips the elbow."""
+        q_now = np.array(ag.q)
+        hand = ag.arm.hand(np.array(ag.rest))
+        goals = [v for s in ag.arm.ik(hand) for v in ag.arm.ik_variants(s)]
+        return sorted(goals, key=lambda v: float(np.sum((v - q_now) ** 2)))
+
+    def first_path(self, start, goals, checker):
+        """The first goal's successful plan, or the last failure (None without goals)."""
+        t0 = time.perf_counter()
+        res = None
+        for goal in goals:
+            res = self.planner.plan(np.array(start), goal, checker, self.rng)
+            if res.ok:
+                break
+        self.planning_time_s += time.perf_counter() - t0
+        return res
+
+    def plan_phase(self, ag: ArmMotion, other: ArmMotion, now: float) -> bool:
+        """Plan ``ag``'s current moving phase; on failure schedule a retry at ``now`` +
+        ``replan_wait_s``."""
+        res = self.first_path(ag.q, self.goal_configs(ag), self.checker(ag, other))
+        if res is None or not res.ok:
+            self.replans += 1
+            ag.traj = None
+            ag.retry_at = now + self.config.replan_wait_s
+            return False
+        ag.traj = Trajectory(res.path, ag.speed)
+        ag.clock = 0.0
+        ag.retry_at = -1.0
+        return True
+
+
+class PhaseMachine:
+    """Advances an arm through its phases (the transitions of :class:`Phase`).
+
+    :meth:`advance` returns the block id an arm released in this step (the engine moves the
+    block on its board), else None.
+    """
+
+    def __init__(self, motion: MotionPlanner, config: SimConfig) -> None:
+        self.motion = motion
+        self.config = config
+
+    def enter(self, ag: ArmMotion, other: ArmMotion, phase: Phase, now: float) -> None:
+        ag.phase = phase
+        ag.clock = 0.0
+        ag.traj = None
+        if phase.moving:
+            self.motion.plan_phase(ag, other, now)
+
+    def advance(self, ag: ArmMotion, other: ArmMotion, dt: float, now: float) -> str | None:
+        """Advance ``ag`` by one control step ``dt`` [s] at world time ``now`` [s]."""
+        if ag.phase is Phase.WAITING:
+            return None
+        if ag.phase.dwelling:
+            ag.clock += dt
+            c = self.config
+            dwell = c.grasp_dwell_s if ag.phase is Phase.GRASP else c.release_dwell_s
+            if ag.clock >= dwell - 1e-9:
+                return self._phase_done(ag, other, now)
+            return None
+        if ag.traj is None:
+            if now >= ag.retry_at:
+                self.motion.plan_phase(ag, other, now)
+            return None
+        ag.clock += dt
+        ag.q = ag.traj.at(ag.clock)
+        if ag.clock >= ag.traj.duration - 1e-9:
+            ag.q = ag.traj.at(ag.traj.duration)
+            return self._phase_done(ag, other, now)
+        return None
+
+    def _phase_done(self, ag: ArmMotion, other: ArmMotion, now: float) -> str | None:
+        if ag.phase is Phase.REACH:
+            ag.held_block = ag.action.block
+            self.enter(ag, other, Phase.GRASP, now)
+        elif ag.phase is Phase.GRASP:
+            self.enter(ag, other, Phase.CARRY, now)
+        elif ag.phase is Phase.CARRY:
+            self.enter(ag, other, Phase.RELEASE, now)
+        elif ag.phase is Phase.RELEASE:
+            block = ag.held_block
+            ag.held_block = None
+            ag.released = True
+            if self.config.retract_when_waiting:
+                self.enter(ag, other, Phase.RETRACT, now)
+            else:
+                ag.phase = Phase.WAITING
+            return block
+        elif ag.phase is Phase.RETRACT:
+            ag.released = ag.released or ag.action.is_idle
+            ag.phase = Phase.WAITING
+            ag.traj = None
+        return None
