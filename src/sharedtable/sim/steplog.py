@@ -8,13 +8,15 @@ from sharedtable.sim.safety import SafetyMonitor
 
 
 class StepLog:
-    """Joint angles, phases, held blocks, clearance and safety state after every step."""
+    """Per control step: the turn (from 1), the time at the step's end [s], joint angles [rad],
+    phases, held blocks, clearance [m], the safety state and the board."""
 
     def __init__(self) -> None:
         self.entries: list[dict] = []
 
     def record(
         self,
+        turn: int,
         time_s: float,
         rob: ArmMotion,
         hum: ArmMotion,
@@ -24,6 +26,7 @@ class StepLog:
     ) -> None:
         self.entries.append(
             {
+                "turn": turn,
                 "t": time_s,
                 "q_robot": rob.q,
                 "q_human": hum.q,

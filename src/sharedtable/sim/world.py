@@ -80,6 +80,7 @@ class World:
         rng = np.random.default_rng(np.random.SeedSequence(self.seed).spawn(2)[1])
         self.state = self.layout.state
         self.time_s = 0.0
+        self.turns = 0
         self.failed = False
         self.monitor = SafetyMonitor(c.stop_distance_m, c.resume_distance_m)
         self.motion = MotionPlanner(g, c, self.planner, rng)
@@ -115,6 +116,7 @@ class World:
         if human is None:
             raise SharedTableError("the simulator needs the simulated human's action")
         c = self.config
+        self.turns += 1
         t_start = self.time_s
         stops_before, coll_before = self.monitor.stops, self.monitor.collisions
         rule = resolve_turn(self.state, robot, human, self.model)
@@ -124,7 +126,7 @@ class World:
         for ag, other, act in ((rob, hum, ra), (hum, rob, ha)):
             ag.start(act)
             self.phases.enter(ag, other, Phase.REACH if not act.is_idle else Phase.RETRACT, t_start)
-        human_release_t = None
+        release_t = {Owner.ROBOT: None, Owner.HUMAN: None}  # [s] end of the releasing step
         dt = c.control_step_s
         while not (rob.released and hum.released):
             if self.time_s >= c.max_episode_s:
@@ -136,24 +138,24 @@ class World:
             if not self.monitor.stopped:
                 self._release(rob, self.phases.advance(rob, hum, dt, self.time_s))
             self.time_s += dt
-            if hum.released and not ha.is_idle and human_release_t is None:
-                human_release_t = self.time_s
+            for ag, act in ((rob, ra), (hum, ha)):
+                if ag.released and not act.is_idle and release_t[ag.owner] is None:
+                    release_t[ag.owner] = self.time_s
             if self.log_steps:
-                self.log.record(self.time_s, rob, hum, cl, self.monitor, self.state)
+                self.log.record(self.turns, self.time_s, rob, hum, cl, self.monitor, self.state)
         # An action counts only once its block was released (not when the time limit struck).
         robot_done = rule.robot_done and rob.released
         human_done = rule.human_done and hum.released
         end = self.time_s
-        human_release = None
-        if human_done:
-            human_release = human_release_t if human_release_t is not None else end
+        robot_release = release_t[Owner.ROBOT] if robot_done else None
+        human_release = release_t[Owner.HUMAN] if human_done else None
         return rule.with_timing(
             state=self.state,
             robot_done=robot_done,
             human_done=human_done,
             start_s=t_start,
             end_s=end,
-            robot_release_s=end if robot_done else None,
+            robot_release_s=robot_release,
             human_release_s=human_release,
             human_wait_s=end - human_release if human_release is not None else 0.0,
             safety_stops=self.monitor.stops - stops_before,
