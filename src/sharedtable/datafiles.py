@@ -11,7 +11,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from sharedtable.errors import SharedTableError
 
@@ -49,8 +49,63 @@ def parse_toml(text: str, source: str) -> dict[str, Any]:
         raise SharedTableError(f"{source}: malformed TOML: {exc}") from None
 
 
-def first_error(exc: ValidationError) -> str:
-    """The first pydantic validation error as ``key.path: message``."""
+_PHRASES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "finite_number": "must be a finite number",
+    "float_parsing": "must be a number",
+    "float_type": "must be a number",
+    "int_parsing": "must be an integer",
+    "int_type": "must be an integer",
+    "int_from_float": "must be a whole number",
+    "bool_parsing": "must be true or false",
+    "bool_type": "must be true or false",
+    "string_type": "must be a string",
+    "too_short": "must have at least {min_length} entries",
+    "missing": "is required",
+    "dict_type": "must be a table",
+    "list_type": "must be a list",
+    "tuple_type": "must be a list",
+}
+
+
+def first_error(exc: ValidationError, model: type[BaseModel] | None = None) -> str:
+    """The first pydantic validation error as one line: which key, what was given, what is
+    allowed (``key.path: must be > 0, got -1``; ``unknown key 'x' (allowed: a, b)``)."""
     err = exc.errors()[0]
-    where = ".".join(str(p) for p in err["loc"]) or "file"
-    return f"{where}: {err['msg']}"
+    loc = [str(p) for p in err["loc"]]
+    where = ".".join(loc) or "file"
+    kind = err["type"]
+    given = err.get("input")
+    if kind == "extra_forbidden":
+        fields = _fields_at(model, err["loc"][:-1]) if model is not None else None
+        allowed = f" (allowed: {', '.join(fields)})" if fields else ""
+        return f"unknown key {where!r}{allowed}"
+    phrase = _PHRASES.get(kind)
+    if phrase is None:  # a custom validator's message, or a rarer type: pydantic's words
+        msg = err["msg"].removeprefix("Value error, ")
+        return f"{where}: {msg}" if loc else msg
+    ctx = err.get("ctx") or {}
+    text = phrase.format(**ctx)
+    if kind != "missing":
+        text += f", got {given!r}"
+    return f"{where}: {text}"
+
+
+def _fields_at(model: type[BaseModel], loc: tuple) -> list[str] | None:
+    """The field names of the (nested) model at ``loc``, for an unknown-key message."""
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(str(part))
+        ann = getattr(field, "annotation", None) if field else None
+        args = getattr(ann, "__args__", None) or ()
+        nested = next(
+            (a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)), None
+        )
+        if nested is None:
+            return None
+        model = nested
+    return list(model.model_fields)

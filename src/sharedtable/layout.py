@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from sharedtable import datafiles
@@ -22,13 +23,15 @@ from sharedtable.geometry import TableGeometry
 class GeometryConfig(BaseModel):
     """Physical table and arm dimensions (all lengths in metres)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    cell_size_m: float = Field(0.06, gt=0, description="side of a square grid cell [m]")
-    base_offset_m: float = Field(0.18, gt=0, description="grid edge to arm base [m]")
-    link1_m: float = Field(0.37, gt=0, description="shoulder-to-elbow length [m]")
-    link2_m: float = Field(0.37, gt=0, description="elbow-to-hand length [m]")
-    link_radius_m: float = Field(0.035, gt=0, description="capsule radius of every link [m]")
+    cell_size_m: float = Field(0.06, gt=0, le=0.5, description="side of a square grid cell [m]")
+    base_offset_m: float = Field(0.18, gt=0, le=2, description="grid edge to arm base [m]")
+    link1_m: float = Field(0.37, gt=0, le=5, description="shoulder-to-elbow length [m]")
+    link2_m: float = Field(0.37, gt=0, le=5, description="elbow-to-hand length [m]")
+    link_radius_m: float = Field(
+        0.035, gt=0, le=0.5, description="capsule radius of every link [m]"
+    )
     slot_columns: tuple[int, ...] | None = Field(
         None, description="1-based grid column of each human slot S1, S2, ...; default: spread"
     )
@@ -37,10 +40,10 @@ class GeometryConfig(BaseModel):
 class ConflictConfig(BaseModel):
     """Parameters of the conflict model (see :mod:`sharedtable.conflicts`)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     model: Literal["pose-overlap", "corridor"] = "pose-overlap"
-    distance_m: float = Field(0.06, ge=0, description="conflict when arms come closer [m]")
+    distance_m: float = Field(0.06, ge=0, le=1, description="conflict when arms come closer [m]")
     include_release: bool = Field(
         True, description="also pose the robot at the block's destination (release)"
     )
@@ -73,6 +76,8 @@ class LayoutFile(BaseModel):
         cols = self.geometry.slot_columns
         if cols is not None and any(not 1 <= c <= self.cols for c in cols):
             raise ValueError(f"geometry.slot_columns must be between 1 and {self.cols}")
+        if cols is not None and len(set(cols)) != len(cols):
+            raise ValueError(f"geometry.slot_columns has a column twice: {list(cols)}")
         return self
 
 
@@ -116,6 +121,13 @@ class Layout:
             link2=g.link2_m,
             link_radius=g.link_radius_m,
         )
+        unreachable = unreachable_locations(self.geometry)
+        if unreachable:
+            owner, loc = unreachable[0]
+            raise SharedTableError(
+                f"{source}: the {owner} arm cannot reach {loc} "
+                f"({len(unreachable)} unreachable cells/slots in all); check [geometry]"
+            )
 
     @property
     def name(self) -> str:
@@ -133,11 +145,26 @@ class Layout:
         try:
             spec = LayoutFile.model_validate(data)
         except ValidationError as exc:
-            raise SharedTableError(f"{source}: {datafiles.first_error(exc)}") from None
+            raise SharedTableError(f"{source}: {datafiles.first_error(exc, LayoutFile)}") from None
         return cls(spec, source)
 
     def __repr__(self) -> str:
         return f"Layout({self.name!r}, {len(self.state.blocks)} blocks)"
+
+
+def unreachable_locations(geometry: TableGeometry) -> list[tuple[str, str]]:
+    """``(arm, location)`` pairs an arm cannot serve: the robot must reach every cell, the human
+    every cell and slot, and each arm needs its rest pose (empty when the layout is feasible)."""
+    out = []
+    cells = [Cell(r, c) for r in range(geometry.rows) for c in range(geometry.cols)]
+    slots = [Slot(k + 1) for k in range(len(geometry.slot_columns))]
+    for owner, locs in ((Owner.ROBOT, cells), (Owner.HUMAN, cells + slots)):
+        arm = geometry.arm(owner)
+        out += [(owner.value, str(loc)) for loc in locs if not arm.ik(geometry.location_xy(loc))]
+        fwd = (geometry.base_offset / 8.0) * np.array([np.cos(arm.heading), np.sin(arm.heading)])
+        if not arm.ik(np.array(arm.base_xy) + fwd):
+            out.append((owner.value, "its rest pose"))
+    return out
 
 
 def default_slot_columns(cols: int, n: int) -> tuple[int, ...]:

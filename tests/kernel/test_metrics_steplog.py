@@ -30,9 +30,7 @@ def _from_steps(steps: list[dict]) -> dict:
     human_left_after = {}
     for st in steps:  # blocks the human still had to move at the end of each turn
         human_left_after[st["turn"]] = len(st["state"].unplaced(Owner.HUMAN))
-    wait = sum(
-        turn_end[turn] - t for turn, t in release[Owner.HUMAN] if human_left_after[turn] > 0
-    )
+    wait = sum(turn_end[turn] - t for turn, t in release[Owner.HUMAN] if human_left_after[turn] > 0)
     robot_time = release[Owner.ROBOT][-1][1]
     human_time = release[Owner.HUMAN][-1][1]
     return {
@@ -65,9 +63,7 @@ def test_metrics_match_the_step_log(name, robot, seed):
 
 def test_robot_time_is_its_own_last_release_not_the_turn_end():
     """The example of issue 11: easy, task-oriented, seed 3 (the robot finishes first)."""
-    world, episode = simulate_episode(
-        load_layout("easy"), "task-oriented", seed=3, log_steps=True
-    )
+    world, episode = simulate_episode(load_layout("easy"), "task-oriented", seed=3, log_steps=True)
     m = episode.metrics
     last_turn_end = episode.turns[-1].end_s
     assert m.robot_time_s < m.human_time_s == pytest.approx(last_turn_end)

@@ -37,12 +37,20 @@ from sharedtable.cli import study as _study  # noqa: E402,F401
 
 
 def run(argv: list[str] | None = None) -> int:
-    """Run the CLI on ``argv`` and return the exit status (0 ok, 2 bad input).
+    """Run the CLI on ``argv`` and return the exit status.
 
-    A :class:`~sharedtable.errors.SharedTableError` raised anywhere in a command is printed as
-    one line, ``error: <message>``, on stderr: never a traceback.
+    Every failure is one line, ``error: <message>``, on stderr (a bad flag adds a second line
+    pointing at ``--help``); never a traceback:
+
+    * 2: bad input (a :class:`~sharedtable.errors.SharedTableError`, a bad flag or value);
+    * 1: the environment failed (an ``OSError``: disk full, permissions);
+    * 130: interrupted (Ctrl-C);
+    * 70: an internal error (a bug: please report it; ``SHAREDTABLE_DEBUG=1`` shows the
+      traceback).
     """
-    from typer.exceptions import Abort, TyperException
+    import os
+
+    from typer.exceptions import Abort, Exit, TyperException
 
     from sharedtable.errors import SharedTableError
 
@@ -52,18 +60,35 @@ def run(argv: list[str] | None = None) -> int:
         typer.echo("error: aborted", err=True)
         return 1
     except TyperException as exc:  # bad flag, missing argument, bad value
-        show = getattr(exc, "show", None)
-        if show is not None:
-            show()
-        else:
-            typer.echo(f"error: {exc}", err=True)
-        return int(getattr(exc, "exit_code", 2))
+        if type(exc).__name__ == "NoArgsIsHelpError":  # bare command: its help
+            exc.show()
+            return 2
+        typer.echo(f"error: {exc.format_message()}", err=True)
+        ctx = getattr(exc, "ctx", None)
+        if ctx is not None:
+            typer.echo(f"(see: {ctx.command_path} --help)", err=True)
+        return 2
+    except Exit as exc:
+        return int(exc.exit_code)
     except SharedTableError as exc:
         typer.echo(f"error: {exc}", err=True)
         return 2
     except KeyboardInterrupt:
         typer.echo("error: interrupted", err=True)
         return 130
+    except OSError as exc:
+        where = f": {exc.filename}" if exc.filename else ""
+        typer.echo(f"error: {exc.strerror or exc}{where}", err=True)
+        return 1
+    except Exception as exc:
+        if os.environ.get("SHAREDTABLE_DEBUG"):
+            raise
+        typer.echo(
+            f"error: internal error ({type(exc).__name__}: {exc}); please report it "
+            "(SHAREDTABLE_DEBUG=1 shows the traceback)",
+            err=True,
+        )
+        return 70
     return code if isinstance(code, int) else 0
 
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+from typing import Annotated
 
 import typer
 
 from sharedtable.cli import app
+from sharedtable.cli.options import HumanOpt, JsonOpt, LayoutArg, RobotOpt, SeedOpt
 
 
 def _load(layout: str):
@@ -29,9 +31,7 @@ def layouts() -> None:
 
 
 @app.command()
-def show(
-    layout: str = typer.Argument(..., help="built-in layout name or path to a .toml file"),
-) -> None:
+def show(layout: LayoutArg) -> None:
     """Print a layout's board as an ASCII grid with a legend."""
     from sharedtable.render_text import board_ascii
 
@@ -40,10 +40,7 @@ def show(
 
 
 @app.command()
-def plan(
-    layout: str = typer.Argument(..., help="built-in layout name or path to a .toml file"),
-    as_json: bool = typer.Option(False, "--json", help="print pi as a JSON list"),
-) -> None:
+def plan(layout: LayoutArg, as_json: JsonOpt = False) -> None:
     """Print the supportive robot's policy list pi for a layout."""
     from sharedtable.conflicts import ConflictModel
     from sharedtable.policies import build_plan
@@ -61,12 +58,14 @@ def plan(
 
 @app.command()
 def play(
-    layout: str = typer.Argument(..., help="built-in layout name or path to a .toml file"),
-    robot: str = typer.Option("supportive", help="robot policy: task-oriented | supportive"),
-    human: str = typer.Option("closest", help="human policy: closest"),
-    seed: int = typer.Option(0, help="random seed"),
-    max_turns: int = typer.Option(200, min=1, help="turn limit"),
-    as_json: bool = typer.Option(False, "--json", help="print metrics and history as JSON"),
+    layout: LayoutArg,
+    robot: RobotOpt = "supportive",
+    human: HumanOpt = "closest",
+    seed: SeedOpt = 0,
+    max_turns: Annotated[
+        int, typer.Option(min=1, max=100_000, metavar="N", help="turn limit")
+    ] = 200,
+    as_json: JsonOpt = False,
 ) -> None:
     """Play the symbolic game (no arms, no clock) and print its metrics."""
     import numpy as np

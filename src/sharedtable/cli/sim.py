@@ -8,48 +8,62 @@ from pathlib import Path
 import typer
 
 from sharedtable.cli import app
+from sharedtable.cli.options import (
+    ConfigOpt,
+    ForceOpt,
+    HumanOpt,
+    JsonOpt,
+    LayoutArg,
+    PlannerOpt,
+    RobotOpt,
+    SeedOpt,
+    SetOpt,
+)
 
 
 @app.command()
 def simulate(
-    layout: str = typer.Argument(..., help="built-in layout name or path to a .toml file"),
-    robot: str = typer.Option("supportive", help="robot policy: task-oriented | supportive"),
-    human: str = typer.Option("closest", help="human policy: closest"),
-    planner: str = typer.Option("exact", help="exact | ompl-rrtstar | ompl-rrtconnect"),
-    seed: int = typer.Option(0, help="random seed (policies and planners)"),
-    config: Path | None = typer.Option(None, "--config", help="TOML file of sim parameters"),
-    set_: list[str] = typer.Option([], "--set", help="override a sim parameter: key=value"),
-    as_json: bool = typer.Option(False, "--json", help="print metrics and parameters as JSON"),
-    log: Path | None = typer.Option(None, "--log", help="write the per-turn log (JSON lines)"),
+    layout: LayoutArg,
+    robot: RobotOpt = "supportive",
+    human: HumanOpt = "closest",
+    planner: PlannerOpt = "exact",
+    seed: SeedOpt = 0,
+    config: ConfigOpt = None,
+    set_: SetOpt = [],  # noqa: B006 (typer reads the default; it is never mutated)
+    as_json: JsonOpt = False,
+    log: Path | None = typer.Option(
+        None, "--log", metavar="FILE", help="write the per-turn log (JSON lines)"
+    ),
     steps: Path | None = typer.Option(
         None,
         "--steps",
+        metavar="FILE",
         help="write the per-step log: joint angles, held blocks, stops (JSON lines)",
     ),
-    force: bool = typer.Option(False, "--force", help="overwrite existing --log/--steps files"),
+    force: ForceOpt = False,
 ) -> None:
     """Simulate one episode of two planar arms and print its metrics."""
-    from sharedtable.errors import SharedTableError
     from sharedtable.layout import load_layout
+    from sharedtable.outputs import output_file, write_text
     from sharedtable.sim.config import load_config
     from sharedtable.sim.metrics import METRIC_KEYS, episode_metrics
     from sharedtable.sim.world import simulate_episode
 
     lay = load_layout(layout)
     cfg = load_config(config, set_)
-    for out in (log, steps):
-        if out is not None and out.exists() and not force:
-            raise SharedTableError(f"{out} exists; pass --force to overwrite it")
+    log = output_file(log, force) if log is not None else None
+    steps = output_file(steps, force) if steps is not None else None
     world, episode = simulate_episode(
         lay, robot, human, planner, seed, cfg, log_steps=steps is not None
     )
     d = episode_metrics(episode)
     if log is not None:
-        log.write_text("".join(json.dumps(t) + "\n" for t in episode.turn_log()))
+        write_text(log, "".join(json.dumps(t) + "\n" for t in episode.turn_log()))
     if steps is not None:
-        with steps.open("w") as fh:
-            for st in world.steps:
-                fh.write(json.dumps(st | {"state": st["state"].to_dict()}) + "\n")
+        write_text(
+            steps,
+            "".join(json.dumps(st | {"state": st["state"].to_dict()}) + "\n" for st in world.steps),
+        )
     if as_json:
         out = {k: d[k] for k in METRIC_KEYS}
         out |= {"turns": d["turns"], "failed": d["failed"], "all_placed": d["all_placed"]}

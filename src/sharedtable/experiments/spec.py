@@ -129,5 +129,5 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
     try:
         spec = ExperimentFile.model_validate(datafiles.parse_toml(text, source))
     except ValidationError as exc:
-        raise SharedTableError(f"{source}: {datafiles.first_error(exc)}") from None
+        raise SharedTableError(f"{source}: {datafiles.first_error(exc, ExperimentFile)}") from None
     return Experiment(spec, source)

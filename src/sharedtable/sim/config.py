@@ -17,23 +17,31 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from sharedtable import datafiles
 from sharedtable.errors import SharedTableError
 
+MAX_CONTROL_STEPS = 1_000_000  # per episode: bounds every simulated episode's loop
+
 
 class SimConfig(BaseModel):
     """Simulator parameters (SI units; names end in their unit)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    control_step_s: float = Field(0.02, gt=0, le=0.2, description="fixed control step [s]")
-    robot_joint_speed_rad_s: float = Field(2.4, gt=0, description="robot joint speed limit [rad/s]")
-    human_joint_speed_rad_s: float = Field(3.0, gt=0, description="human joint speed limit [rad/s]")
-    grasp_dwell_s: float = Field(0.6, ge=0, description="time to grasp a block [s]")
-    release_dwell_s: float = Field(0.6, ge=0, description="time to release a block [s]")
-    stop_distance_m: float = Field(0.08, ge=0, description="robot halts below this clearance [m]")
+    control_step_s: float = Field(0.02, ge=0.001, le=0.2, description="fixed control step [s]")
+    robot_joint_speed_rad_s: float = Field(
+        2.4, gt=0, le=50, description="robot joint speed limit [rad/s]"
+    )
+    human_joint_speed_rad_s: float = Field(
+        3.0, gt=0, le=50, description="human joint speed limit [rad/s]"
+    )
+    grasp_dwell_s: float = Field(0.6, ge=0, le=60, description="time to grasp a block [s]")
+    release_dwell_s: float = Field(0.6, ge=0, le=60, description="time to release a block [s]")
+    stop_distance_m: float = Field(
+        0.08, ge=0, le=1, description="robot halts below this clearance [m]"
+    )
     resume_distance_m: float = Field(
-        0.09, ge=0, description="robot resumes above this clearance [m]"
+        0.09, ge=0, le=1, description="robot resumes above this clearance [m]"
     )
     planning_margin_m: float = Field(
-        0.02, ge=0, description="the other arm is inflated by this much when planning [m]"
+        0.02, ge=0, le=0.5, description="the other arm is inflated by this much when planning [m]"
     )
     robot_plans_clear_of_stop: bool = Field(
         False,
@@ -41,21 +49,21 @@ class SimConfig(BaseModel):
         "so that it never plans a motion its own safety monitor would stop",
     )
     contact_margin_m: float = Field(
-        0.005, ge=0, description="the simulated human re-plans rather than come closer [m]"
+        0.005, ge=0, le=0.5, description="the simulated human re-plans rather than come closer [m]"
     )
     replan_wait_s: float = Field(
-        0.1, gt=0, description="wait before re-planning a blocked query [s]"
+        0.1, ge=0.001, le=10, description="wait before re-planning a blocked query [s]"
     )
-    max_episode_s: float = Field(120.0, gt=0, description="episode time limit [s]")
+    max_episode_s: float = Field(120.0, gt=0, le=3600, description="episode time limit [s]")
     rrtstar_time_s: float = Field(
-        0.2, gt=0, description="RRT* planning budget per query [s] (as collision checks)"
+        0.2, gt=0, le=10, description="RRT* planning budget per query [s] (as collision checks)"
     )
     rrtconnect_time_s: float = Field(
-        0.2, gt=0, description="RRTConnect time limit per query [s] (as collision checks)"
+        0.2, gt=0, le=10, description="RRTConnect time limit per query [s] (as collision checks)"
     )
     exact_grid: int = Field(96, ge=16, le=512, description="exact planner grid cells per joint")
     collision_step_rad: float = Field(
-        0.02, gt=0, description="joint-space resolution of path collision checks [rad]"
+        0.02, ge=1e-4, le=0.5, description="joint-space resolution of path collision checks [rad]"
     )
     retract_when_waiting: bool = Field(
         True, description="an agent that finished its action early returns to its rest pose"
@@ -80,6 +88,12 @@ class SimConfig(BaseModel):
     def _thresholds(self) -> SimConfig:
         if self.resume_distance_m < self.stop_distance_m:
             raise ValueError("resume_distance_m must be >= stop_distance_m")
+        steps = self.max_episode_s / self.control_step_s
+        if steps > MAX_CONTROL_STEPS:
+            raise ValueError(
+                f"max_episode_s / control_step_s = {steps:.3g} control steps per episode; "
+                f"at most {MAX_CONTROL_STEPS:,} are allowed"
+            )
         return self
 
     def planning_margin_for(self, robot: bool) -> float:
@@ -98,7 +112,7 @@ def make_config(data: dict[str, Any] | None = None, source: str = "sim config") 
     try:
         return SimConfig.model_validate(data or {})
     except ValidationError as exc:
-        raise SharedTableError(f"{source}: {datafiles.first_error(exc)}") from None
+        raise SharedTableError(f"{source}: {datafiles.first_error(exc, SimConfig)}") from None
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> SimConfig:
@@ -113,7 +127,10 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
         except (OSError, UnicodeDecodeError) as exc:
             raise SharedTableError(f"cannot read sim config {p}: {exc}") from None
         raw = datafiles.parse_toml(text, str(p))
-        data.update(raw.get("sim", raw))
+        table = raw.get("sim", raw)
+        if not isinstance(table, dict):
+            raise SharedTableError(f"{p}: [sim] must be a table of parameters, got {table!r}")
+        data.update(table)
     for item in overrides or []:
         key, sep, value = item.partition("=")
         if not sep:

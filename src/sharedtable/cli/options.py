@@ -1,0 +1,80 @@
+"""The CLI's shared options, declared once (``Annotated`` typer options).
+
+Choices come from the registries (``--robot``, ``--human``, ``--planner``), so ``--help`` lists
+the real ones and an unknown name is one ``error:`` line listing them. Every command uses these
+instead of declaring its own.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from sharedtable.policies import HUMAN_POLICIES, ROBOT_POLICIES
+from sharedtable.registry import Registry
+from sharedtable.sim.planning import PLANNERS
+
+LAYOUT_HELP = "a built-in layout (fig2, easy, hard), a layout TOML file, or random:N:SEED"
+
+
+def _choice(registry: Registry):
+    """A click callback accepting only the registry's names."""
+
+    def check(value: str | None) -> str | None:
+        return None if value is None else registry.check(value)
+
+    return check
+
+
+def _names(registry: Registry) -> str:
+    return " | ".join(registry.names())
+
+
+LayoutArg = Annotated[str, typer.Argument(metavar="LAYOUT", help=LAYOUT_HELP, show_default=False)]
+RobotOpt = Annotated[
+    str,
+    typer.Option(
+        "--robot",
+        metavar="POLICY",
+        help=f"robot policy: {_names(ROBOT_POLICIES)}",
+        callback=_choice(ROBOT_POLICIES),
+    ),
+]
+HumanOpt = Annotated[
+    str,
+    typer.Option(
+        "--human",
+        metavar="MODEL",
+        help=f"simulated human: {_names(HUMAN_POLICIES)}",
+        callback=_choice(HUMAN_POLICIES),
+    ),
+]
+PlannerOpt = Annotated[
+    str,
+    typer.Option(
+        "--planner",
+        metavar="PLANNER",
+        help=f"motion planner: {_names(PLANNERS)}",
+        callback=_choice(PLANNERS),
+    ),
+]
+SeedOpt = Annotated[int, typer.Option("--seed", min=0, metavar="N", help="random seed (>= 0)")]
+SetOpt = Annotated[
+    list[str],
+    typer.Option(
+        "--set", metavar="KEY=VALUE", help="override a simulator parameter (docs/simulation.md)"
+    ),
+]
+ConfigOpt = Annotated[
+    Path | None,
+    typer.Option("--config", metavar="FILE", help="TOML file of simulator parameters"),
+]
+ForceOpt = Annotated[bool, typer.Option("--force", help="overwrite existing output files")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="print the result as JSON")]
+
+
+def out_option(help: str, metavar: str = "PATH"):
+    """The output option, ``-o/--out``, the same in every command."""
+    return typer.Option("-o", "--out", metavar=metavar, help=help)
