@@ -14,11 +14,18 @@ The supportive target ("the closest empty cell to it, which is also nearer to th
    also closer to the human arm's base (Euclidean, metres) than the block's cell, and not below
    ``min_row`` (default row B: the robot does not put its hand into row A, next to the human's
    body; see ``docs/layouts.md``).
-2. Among those empty cells, prefer the ones where the block conflicts with none of the
-   ``robot_blocks`` (the robot blocks still to be moved), so that the move removes the conflict
-   it targets wherever some empty cell can; else the ones with the fewest such conflicts.
+2. ``rank="closest"`` (the paper's text): the closest such empty cell. ``rank="fewest-conflicts"``
+   (this project's default): among those empty cells, prefer the ones where the block conflicts
+   with none of the ``robot_blocks`` (the robot blocks still to be moved), so that the move
+   removes the conflict it targets wherever some empty cell can; else the fewest such conflicts;
+   then the closest.
 3. *Closest* is the Euclidean distance in cells from the block's cell; ties go to the lower row,
    then to the lower column.
+
+Which human blocks may be moved: the paper defines a supportive action "for a human block that
+is closer to the robot" (:func:`on_robot_side`: nearer the robot arm's base than the human's);
+``only_robot_side=False`` (this project's default) lets the robot move any human block on the
+grid.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ from sharedtable.conflicts import ConflictModel
 from sharedtable.errors import SharedTableError
 
 Kind = Literal["task", "supportive", "idle"]
+TargetRank = Literal["closest", "fewest-conflicts"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,12 +94,24 @@ def task_actions(state: BoardState, owner: Owner = Owner.ROBOT) -> list[Action]:
     return [task_action(b) for b in state.unplaced(owner)]
 
 
+def on_robot_side(block: Block, geometry) -> bool:
+    """Is the block's cell nearer the robot arm's base than the human's (the paper's "closer
+    to the robot")? Blocks off the grid are not."""
+    if block.cell is None:
+        return False
+    xy = geometry.cell_xy(block.cell)
+    d_robot = float(np.hypot(*(xy - np.array(geometry.arm(Owner.ROBOT).base_xy))))
+    d_human = float(np.hypot(*(xy - np.array(geometry.arm(Owner.HUMAN).base_xy))))
+    return d_robot < d_human
+
+
 def supportive_target(
     state: BoardState,
     block: Block,
     model: ConflictModel,
     robot_blocks: list[Block] | None = None,
     min_row: int = 1,
+    rank: TargetRank = "fewest-conflicts",
 ) -> Cell | None:
     """The supportive target cell of a human block (see the module docstring), or None."""
     cell = block.cell
@@ -110,21 +130,34 @@ def supportive_target(
             cand = Cell(r, c)
             if cand in occupied or float(np.hypot(*(geometry.cell_xy(cand) - base))) >= reach_now:
                 continue
-            n_conf = sum(
-                1 for rb in robot_blocks if model.action_conflict(rb.location, rb.destination, cand)
-            )
+            n_conf = 0
+            if rank == "fewest-conflicts":
+                n_conf = sum(
+                    1
+                    for rb in robot_blocks
+                    if model.action_conflict(rb.location, rb.destination, cand)
+                )
             key = (n_conf, (r - cell.row) ** 2 + (c - cell.col) ** 2, r, c)
             if best is None or key < best:
                 best, best_cell = key, cand
     return best_cell
 
 
-def supportive_actions(state: BoardState, model: ConflictModel, min_row: int = 1) -> list[Action]:
-    """``A^S(s)``: one supportive action per human block on the grid that has a target."""
+def supportive_actions(
+    state: BoardState,
+    model: ConflictModel,
+    min_row: int = 1,
+    rank: TargetRank = "fewest-conflicts",
+    only_robot_side: bool = False,
+) -> list[Action]:
+    """``A^S(s)``: one supportive action per human block on the grid that has a target (with
+    ``only_robot_side``, only for the blocks :func:`on_robot_side`)."""
     robot_blocks = list(state.unplaced(Owner.ROBOT))
     out = []
     for b in state.unplaced(Owner.HUMAN):
-        tgt = supportive_target(state, b, model, robot_blocks, min_row)
+        if only_robot_side and not on_robot_side(b, model.geometry):
+            continue
+        tgt = supportive_target(state, b, model, robot_blocks, min_row, rank)
         if tgt is not None:
             out.append(Action("supportive", b.id, b.location, tgt))
     return out

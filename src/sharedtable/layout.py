@@ -181,7 +181,20 @@ def builtin_names() -> list[str]:
 
 
 def load_layout(name_or_path: str | Path) -> Layout:
-    """Load a built-in layout by name, or a layout TOML file by path."""
+    """Load a built-in layout by name, a seeded random layout (``random-SEED-K``, or
+    ``random:1:SEED``), or a layout TOML file by path."""
+    from sharedtable import random_layout
+
+    name = str(name_or_path)
+    if name.startswith("random"):
+        names = random_layout.expand(name)
+        if len(names) != 1:
+            raise SharedTableError(
+                f"{name} names {len(names)} layouts; this takes one (e.g. {names[0]})"
+            )
+        lay = random_layout.seeded_random_layout(names[0])
+        if lay is not None:
+            return lay
     text, source = datafiles.read_text("layout", name_or_path)
     return parse_layout(text, source=source)
 

@@ -1,6 +1,15 @@
-"""Seeded random layouts, optionally with a target number of conflicting block pairs."""
+"""Seeded random layouts, optionally with a target number of conflicting block pairs.
+
+Everywhere a layout name is accepted, ``random:N:SEED`` means the N layouts
+``random-SEED-0`` ... ``random-SEED-<N-1>``, and each such name loads one of them: layout ``k``
+of seed ``S`` is drawn by :func:`random_layout` (defaults below: 7 x 15 grid, six blocks per
+agent, no conflict target) from ``numpy.random.default_rng(SeedSequence(S, spawn_key=(k,)))``,
+so it does not depend on N. See ``docs/layouts.md`` for the generator and the conflicts it gives.
+"""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 
@@ -75,3 +84,36 @@ def random_layout(
     raise SharedTableError(
         f"no random layout with {target_conflicts} conflicting pairs in {max_tries} draws"
     )
+
+
+SPEC = re.compile(r"random:(\d+):(\d+)")
+NAME = re.compile(r"random-(\d+)-(\d+)")
+MAX_RANDOM_LAYOUTS = 100_000
+
+
+def expand(spec: str) -> list[str]:
+    """The layout names a layout argument stands for: ``random:N:SEED`` -> N names, any other
+    name -> itself.
+
+    Raises:
+        SharedTableError: a malformed ``random:`` spec, or N out of range.
+    """
+    if not spec.startswith("random:"):
+        return [spec]
+    m = SPEC.fullmatch(spec)
+    if m is None:
+        raise SharedTableError(f"bad layout {spec!r}: expected random:N:SEED (N, SEED integers)")
+    n, seed = int(m.group(1)), int(m.group(2))
+    if not 1 <= n <= MAX_RANDOM_LAYOUTS:
+        raise SharedTableError(f"bad layout {spec!r}: N must be 1..{MAX_RANDOM_LAYOUTS}")
+    return [f"random-{seed}-{k}" for k in range(n)]
+
+
+def seeded_random_layout(name: str) -> Layout | None:
+    """The layout named ``random-SEED-K`` (see the module docstring), or None for other names."""
+    m = NAME.fullmatch(name)
+    if m is None:
+        return None
+    seed, k = int(m.group(1)), int(m.group(2))
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
+    return random_layout(rng, name=name)

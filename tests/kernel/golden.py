@@ -115,9 +115,9 @@ def reproduce_rows() -> dict:
     from sharedtable.experiments.runner import run_experiment
     from sharedtable.experiments.spec import load_experiment
 
-    exp = load_experiment("paper").with_overrides(runs=2)
+    exp = load_experiment("paper", runs=2, humans=["closest"])
     with tempfile.TemporaryDirectory() as tmp:
-        df, _ = run_experiment(exp, Path(tmp), jobs=1, progress=False)
+        df = run_experiment(exp, Path(tmp), jobs=1, progress=False).results
     rows = {}
     for _, r in df.iterrows():
         key = f"{r['layout']}/{r['robot']}/{r['seed']}"

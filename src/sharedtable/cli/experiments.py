@@ -3,73 +3,120 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from sharedtable.cli import app
+from sharedtable.cli.options import JsonOpt, SetOpt, out_option
 
 
-@app.command()
+@app.command(short_help="Reproduce the paper's simulation table (Sec. V, Table I).")
 def reproduce(
-    runs: int = typer.Option(10, min=1, help="runs (seeds) per condition; the paper used 10"),
-    planner: str = typer.Option("exact", help="exact | ompl-rrtstar | ompl-rrtconnect"),
-    jobs: int = typer.Option(0, min=0, help="worker processes (0: all cores)"),
-    out: Path = typer.Option(Path("results"), help="output folder"),
-    experiment: str = typer.Option("paper", help="built-in experiment name or TOML path"),
-    set_: list[str] = typer.Option([], "--set", help="override a sim parameter: key=value"),
-    plots: bool = typer.Option(True, help="write box plots and board pictures"),
-    animations: bool = typer.Option(True, help="write one animation per condition"),
-    as_json: bool = typer.Option(False, "--json", help="print summary.json instead of tables"),
+    runs: Annotated[
+        int | None,
+        typer.Option(
+            min=1, metavar="N", help="runs (seeds) per condition [default: the file's, else 10]"
+        ),
+    ] = None,
+    planner: Annotated[
+        str | None,
+        typer.Option(metavar="PLANNER", help="motion planner [default: the file's, else exact]"),
+    ] = None,
+    jobs: Annotated[
+        int, typer.Option(min=0, metavar="N", help="worker processes (0: all cores)")
+    ] = 0,
+    out: Annotated[Path, out_option("output folder", metavar="FOLDER")] = Path("results"),
+    experiment: Annotated[
+        str,
+        typer.Option(metavar="NAME", help="built-in experiment (paper, ...) or a TOML file"),
+    ] = "paper",
+    layouts: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--layouts",
+            metavar="LAYOUT",
+            help="layouts instead of the file's (repeatable; e.g. random:200:1)",
+        ),
+    ] = None,
+    human: Annotated[
+        list[str] | None,
+        typer.Option("--human", metavar="MODEL", help="simulated humans instead of the file's"),
+    ] = None,
+    set_: SetOpt = [],  # noqa: B006 (typer reads the default; it is never mutated)
+    plots: Annotated[bool, typer.Option(help="write box plots and board pictures")] = True,
+    animations: Annotated[bool, typer.Option(help="write one animation per condition")] = True,
+    as_json: JsonOpt = False,
 ) -> None:
     """Reproduce the paper's simulation table (Sec. V, Table I) and compare with it.
 
-    Runs every condition x seed in parallel (resuming what is already in OUT/results.parquet),
+    Runs every condition x seed in parallel (reusing the rows of OUT whose run is unchanged),
     then writes OUT/summary.md, OUT/summary.json, box plots, board pictures and animations.
+    Progress goes to stderr; stdout carries only the result.
     """
     from sharedtable.experiments.runner import run_experiment
     from sharedtable.experiments.spec import load_experiment
     from sharedtable.experiments.summary import markdown, summarize
+    from sharedtable.outputs import output_dir, write_text
     from sharedtable.sim.config import load_config
-    from sharedtable.sim.planning import PLANNERS
 
-    if planner not in PLANNERS:
-        from sharedtable.errors import SharedTableError
-
-        raise SharedTableError(f"unknown planner {planner!r}; choose from {', '.join(PLANNERS)}")
-    exp = load_experiment(experiment)
     overrides = load_config(None, set_).model_dump(exclude_unset=True) if set_ else None
-    exp = exp.with_overrides(runs=runs, planner=planner, sim=overrides)
-    jobs = jobs or os.cpu_count() or 1
-    df, n_new = run_experiment(exp, out, jobs=jobs, progress=not as_json)
+    exp = load_experiment(
+        experiment, runs=runs, planner=planner, sim=overrides, layouts=layouts, humans=human
+    )
+    out = output_dir(out)
+    report = run_experiment(exp, out, jobs=jobs, progress=not as_json)
+    df = report.results
     meta = {
         "experiment": exp.name,
-        "planner": planner,
-        "runs_per_condition": runs,
-        "runs_executed_now": n_new,
-        "wall_time_s_sum": float(df["wall_time_s"].sum()),
+        "planner": exp.planner,
+        "runs_per_condition": exp.n_runs,
+        "sources": exp.sources,
+        "runs_executed_now": report.executed,
+        "runs_reused": report.reused,
+        "workers": report.jobs,
     }
     summary = summarize(df, exp.paper_values(), meta)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     md = markdown(summary)
-    (out / "summary.md").write_text(f"# {exp.name}: reproduction of Table I\n\n{md}")
+    write_text(out / "summary.md", f"# {exp.name}: reproduction of Table I\n\n{md}")
     if plots or animations:
-        _pictures(exp, df, out, plots, animations, jobs)
+        _pictures(exp, df, out, plots, animations, report.jobs)
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
     typer.echo(md)
     typer.echo(
-        f"results: {out / 'results.parquet'} ({len(df)} runs, {n_new} new); "
-        f"summary: {out / 'summary.md'}"
+        f"results: {out / 'results.parquet'} ({len(df)} runs: {report.executed} run now, "
+        f"{report.reused} reused); summary: {out / 'summary.md'}",
+        err=True,
     )
+
+
+def animate_condition(condition, seed: int, path: Path) -> Path:
+    """Simulate one episode of a condition with a step log and write its animation."""
+    from sharedtable.sim.world import simulate_episode
+    from sharedtable.viz.animation import animate_episode
+
+    c = condition
+    lay = c.load_layout()
+    world, _ = simulate_episode(
+        lay,
+        c.robot_agent.policy,
+        c.human_agent.policy,
+        c.planner,
+        seed,
+        c.config,
+        log_steps=True,
+        robot_options=c.robot_agent.options,
+        human_options=c.human_agent.options,
+    )
+    return animate_episode(lay, world.steps, path, config=c.config, max_frames=120, title=c.label)
 
 
 def _pictures(exp, df, out: Path, plots: bool, animations: bool, jobs: int = 1) -> None:
     """Box plots, board pictures and one animation per condition (matplotlib)."""
-    from sharedtable.layout import load_layout
-
     paper = {
         k: {"task_time_s": v.task_time_s[0], "safety_stops": v.safety_stops[0]}
         for k, v in exp.paper_values().items()
@@ -79,17 +126,14 @@ def _pictures(exp, df, out: Path, plots: bool, animations: bool, jobs: int = 1) 
         from sharedtable.viz.plots import plot_results
 
         plot_results(df, out, paper=paper)
-        for name in exp.spec.layouts:
-            save_board_png(load_layout(name), out / f"board_{name}.png")
+        for c in exp.conditions()[:: max(1, len(exp.conditions()) // 8)][:8]:
+            lay = c.load_layout()
+            save_board_png(lay, out / f"board_{lay.name}.png")
     if animations:
         from concurrent.futures import ProcessPoolExecutor
 
-        from sharedtable.experiments.runner import animate_condition
-
-        todo = [
-            (c, exp.spec.first_seed, out / f"episode_{c.layout}_{c.robot}.gif")
-            for c in exp.conditions()
-        ]
+        conds = exp.conditions()[:8]
+        todo = [(c, exp.first_seed, out / f"episode_{c.layout}_{c.robot}.gif") for c in conds]
         if jobs > 1 and len(todo) > 1:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 list(pool.map(animate_condition, *zip(*todo, strict=True)))

@@ -1,125 +1,164 @@
-"""Run an experiment's runs in parallel processes, resumably, with a progress bar."""
+"""Run an experiment's runs in parallel, resumably, with a progress bar (on stderr).
+
+Each run is identified by a hash of everything that determines it (``Run.run_id``); rows already
+in the output folder with the same id are reused, all others are run. Workers are separate
+processes (at most one per core and per run to do) that exit when their parent dies. Finished
+rows are saved as they come (:class:`~sharedtable.experiments.results.ResultsStore`), and the
+returned table is in the experiment's run order, whatever order the workers finished in.
+"""
 
 from __future__ import annotations
 
-import functools
+import os
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
-from sharedtable import __version__
 from sharedtable.errors import SharedTableError
-from sharedtable.experiments.results import read_results, row_key, write_results
+from sharedtable.experiments.results import ResultsStore
 from sharedtable.experiments.spec import Experiment, Run
 
+SAVE_EVERY_S = 2.0  # [s] append finished rows at most this often (and at the end)
 
-@functools.lru_cache(maxsize=16)
-def _layout(name: str):
-    from sharedtable.layout import load_layout
 
-    return load_layout(name)
+@dataclass
+class RunReport:
+    """What :func:`run_experiment` did."""
+
+    results: object  # pandas DataFrame of the experiment's runs, in run order
+    executed: int  # runs simulated now
+    reused: int  # rows taken from the folder (same run_id)
+    jobs: int  # worker processes used
 
 
 def execute_run(run: Run, experiment: str = "") -> dict:
-    """Simulate one run; returns its results row (metrics, seed, parameters, version)."""
+    """Simulate one run; returns its results row (identity, metrics, parameters)."""
     from sharedtable.sim.metrics import METRIC_KEYS, episode_metrics
     from sharedtable.sim.world import simulate_episode
 
     c = run.condition
     t0 = time.perf_counter()
     _, episode = simulate_episode(
-        _layout(c.layout), c.robot, c.human, c.planner, run.seed, c.config
+        c.load_layout(),
+        c.robot_agent.policy,
+        c.human_agent.policy,
+        c.planner,
+        run.seed,
+        c.config,
+        robot_options=c.robot_agent.options,
+        human_options=c.human_agent.options,
     )
     d = episode_metrics(episode)
-    row = {
-        "experiment": experiment,
-        "layout": c.layout,
-        "robot": c.robot,
-        "human": c.human,
-        "planner": c.planner,
-        "config_hash": c.config_hash,
-        "seed": run.seed,
-    }
+    row = run.identity_row() | {"experiment": experiment}
     row |= {k: d[k] for k in METRIC_KEYS}
-    row |= {"turns": d["turns"], "failed": d["failed"], "all_placed": d["all_placed"]}
+    row |= {k: d[k] for k in ("turns", "failed", "all_placed", "human_supportive_actions")}
     row["wall_time_s"] = time.perf_counter() - t0
-    row["version"] = __version__
     row |= {f"sim_{k}": v for k, v in c.config.model_dump().items()}
     return row
 
 
-def animate_condition(condition, seed: int, path: Path) -> Path:
-    """Simulate one episode of a condition with a step log and write its animation."""
-    from sharedtable.sim.world import simulate_episode
-    from sharedtable.viz.animation import animate_episode
-
-    c = condition
-    lay = _layout(c.layout)
-    world, _ = simulate_episode(lay, c.robot, c.human, c.planner, seed, c.config, log_steps=True)
-    return animate_episode(lay, world.steps, path, config=c.config, max_frames=120, title=c.label)
+def worker_count(jobs: int, n_runs: int) -> int:
+    """Workers for ``n_runs`` runs: ``jobs`` (0: all cores), at most the cores and the runs."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cores = cores or 1
+    want = cores if jobs <= 0 else jobs
+    return max(1, min(want, cores, n_runs))
 
 
-def run_experiment(exp: Experiment, out_dir: Path, jobs: int = 1, progress: bool = True) -> tuple:
-    """Run every run of ``exp`` not yet in ``out_dir/results.parquet``.
+def run_experiment(
+    exp: Experiment, out_dir: Path, jobs: int = 1, progress: bool = True
+) -> RunReport:
+    """Run every run of ``exp`` whose row is not yet in ``out_dir`` (see the module docstring).
 
-    Returns ``(results DataFrame of this experiment's runs, number of runs executed now)``.
-    Rows are written as runs finish (at most every 0.5 s, atomically), so an interrupted
-    experiment loses nothing finished; running it again resumes.
+    Raises:
+        SharedTableError: a results file in ``out_dir`` is corrupt, foreign or damaged; the run
+            was interrupted (its finished rows are saved); rows could not be saved.
     """
-    import pandas as pd
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "results.parquet"
-    existing = read_results(path) if path.exists() else pd.DataFrame()
-    done = {row_key(r) for _, r in existing.iterrows()} if len(existing) else set()
+    store = ResultsStore(out_dir)
+    exp.check_layouts()
     runs = exp.runs()
-    todo = [r for r in runs if r.key not in done]
-    rows: list[dict] = []
-    last_write = time.monotonic()
+    order = {r.run_id: k for k, r in enumerate(runs)}
+    with store.locked():
+        existing = store.read()
+        done = set(existing["run_id"]) & set(order)
+        todo = [r for r in runs if r.run_id not in done]
+        workers = worker_count(jobs, len(todo))
+        pending: list[dict] = []
+        executed = 0
+        last_save = time.monotonic()
 
-    def flush() -> None:
-        if rows:
-            write_results(pd.concat([existing, pd.DataFrame(rows)], ignore_index=True), path)
+        def save() -> None:
+            nonlocal pending, last_save
+            store.append(pending)
+            pending = []
+            last_save = time.monotonic()
 
-    bar = _progress(progress, len(todo), exp.name)
-    try:
-        with bar as prog:
-            task = prog.add_task(f"{exp.name}: {len(todo)} runs", total=len(todo))
-            for row in _execute(todo, jobs, exp.name):
-                rows.append(row)
-                prog.advance(task)
-                if time.monotonic() - last_write > 0.5:
-                    flush()
-                    last_write = time.monotonic()
-    except KeyboardInterrupt:
-        flush()
-        raise SharedTableError(
-            f"interrupted: {len(rows)} finished runs saved to {path}; run again to resume"
-        ) from None
-    flush()
-    full = read_results(path) if path.exists() else pd.DataFrame()
-    keys = {r.key for r in runs}
-    mine = full[[row_key(r) in keys for _, r in full.iterrows()]] if len(full) else full
-    return mine.reset_index(drop=True), len(rows)
+        try:
+            with _progress(progress, len(todo)) as bar:
+                task = bar.add_task(f"{exp.name}: {len(todo)} runs", total=len(todo))
+                for row in _execute(todo, workers, exp.name):
+                    pending.append(row)
+                    executed += 1
+                    bar.advance(task)
+                    if time.monotonic() - last_save > SAVE_EVERY_S:
+                        save()
+            save()
+        except KeyboardInterrupt:
+            n = executed
+            try:
+                save()
+            finally:
+                store.merge()
+            raise SharedTableError(
+                f"interrupted: {n} finished runs saved in {out_dir}; run again to resume"
+            ) from None
+        except SharedTableError as exc:
+            raise SharedTableError(
+                f"{exc}; {len(pending)} finished runs could not be saved, the "
+                f"{executed - len(pending)} before them are in {out_dir}"
+            ) from None
+        store.merge()
+        full = store.read()
+    mine = full[full["run_id"].isin(order.keys())].copy()
+    mine["_order"] = mine["run_id"].map(order)
+    mine = mine.sort_values("_order").drop(columns="_order").reset_index(drop=True)
+    return RunReport(mine, executed, len(done), workers)
 
 
-def _execute(todo: list[Run], jobs: int, name: str):
-    if jobs <= 1 or len(todo) <= 1:
+def _watch_parent(parent: int) -> None:
+    """Worker initializer: exit as soon as the parent process is gone (e.g. ``kill -9``)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _execute(todo: list[Run], workers: int, name: str):
+    if workers <= 1:
         for run in todo:
             yield execute_run(run, name)
         return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers, initializer=_watch_parent, initargs=(os.getpid(),)
+    ) as pool:
         futures = [pool.submit(execute_run, run, name) for run in todo]
         try:
             for fut in as_completed(futures):
                 yield fut.result()
-        except KeyboardInterrupt:
+        except BaseException:
             for f in futures:
                 f.cancel()
             raise
 
 
-def _progress(enabled: bool, total: int, name: str):
+def _progress(enabled: bool, total: int):
+    """A rich progress bar on stderr (stdout carries only results)."""
+    from rich.console import Console
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -136,6 +175,7 @@ def _progress(enabled: bool, total: int, name: str):
         TimeElapsedColumn(),
         TextColumn("ETA"),
         TimeRemainingColumn(),
+        console=Console(stderr=True),
         disable=not enabled or total == 0,
         transient=False,
     )

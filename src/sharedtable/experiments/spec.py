@@ -1,18 +1,34 @@
-"""Experiment files: which conditions to run, how many seeds, and the paper's values."""
+"""Experiment files: which conditions to run, how many seeds, and the paper's values.
+
+An experiment is a grid of conditions, layout x robot x human (x planner, x simulator
+parameters), each run with ``runs`` seeds. Layouts are names, paths or ``random:N:SEED``
+(N seeded random layouts). Robots and humans are registered policy names, or *variants*
+defined in the file: a name for a registered policy with options, e.g.::
+
+    [variants.literal-target]
+    policy = "supportive"
+    options = { target = "closest" }
+
+Values given on the command line win over the file's, which win over the defaults; the summary
+says which source each came from (:attr:`Experiment.sources`).
+"""
 
 from __future__ import annotations
 
-import hashlib
-import json
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from sharedtable import datafiles
 from sharedtable.errors import SharedTableError
+from sharedtable.provenance import digest, version_stamp
 from sharedtable.sim.config import SimConfig, make_config
+
+MAX_RUNS = 1_000_000  # runs per experiment: refused above, before anything is allocated
+DEFAULTS = {"runs": 10, "planner": "exact", "first_seed": 0}
 
 
 class PaperValue(BaseModel):
@@ -24,21 +40,79 @@ class PaperValue(BaseModel):
     safety_stops: tuple[float, float]  # (mean, std)
 
 
+class Variant(BaseModel):
+    """A named policy with options (a robot or a human of the experiment)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    policy: str
+    options: dict[str, Any] = Field(default_factory=dict)
+    description: str = ""
+
+
 class ExperimentFile(BaseModel):
-    """Schema of an experiment TOML file (see ``docs/experiments.md``)."""
+    """Schema of an experiment TOML file (see ``docs/reproduction.md``)."""
 
     model_config = ConfigDict(extra="forbid")
 
     name: str
     description: str = ""
-    runs: int = Field(10, ge=1, description="seeds per condition")
-    first_seed: int = Field(0, ge=0)
-    planner: str = "exact"
+    runs: int | None = Field(None, ge=1, le=MAX_RUNS, description="seeds per condition")
+    first_seed: int | None = Field(None, ge=0)
+    planner: str | None = None
     layouts: list[str] = Field(min_length=1)
     robots: list[str] = Field(min_length=1)
-    humans: list[str] = Field(["closest"], min_length=1)
+    humans: list[str] = Field(["stochastic"], min_length=1)
+    variants: dict[str, Variant] = Field(default_factory=dict)
     sim: dict[str, Any] = Field(default_factory=dict)
     paper: list[PaperValue] = Field(default_factory=list)
+    tuning_set: str | None = Field(
+        None, description="the random layouts the parameters were tuned on (never reported)"
+    )
+
+    @model_validator(mode="after")
+    def _names_known(self) -> ExperimentFile:
+        from sharedtable.policies import HUMAN_POLICIES, ROBOT_POLICIES
+
+        for kind, names, registry in (
+            ("robot", self.robots, ROBOT_POLICIES),
+            ("human", self.humans, HUMAN_POLICIES),
+        ):
+            for n in names:
+                policy = self.variants[n].policy if n in self.variants else n
+                if policy not in registry:
+                    raise ValueError(
+                        f"unknown {kind} {n!r}: not a variant of the file and not one of "
+                        f"{', '.join(registry.names())}"
+                    )
+        return self
+
+
+@dataclass(frozen=True)
+class Agent:
+    """A robot or human of a condition: its name in the results, the policy, the options."""
+
+    name: str
+    policy: str
+    options: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
+
+    def identity(self) -> dict:
+        return {"name": self.name, "policy": self.policy, "options": self.options}
+
+
+def _cached_layout(name: str):
+    """The layout ``name``, loaded once per process and file version (a layout file that
+    changes on disk is loaded again: its runs must not reuse the old content)."""
+    p = Path(name)
+    stamp = (p.stat().st_mtime_ns, p.stat().st_size) if p.is_file() else None
+    return _load_layout(name, stamp)
+
+
+@functools.lru_cache(maxsize=4096)
+def _load_layout(name: str, stamp):
+    from sharedtable.layout import load_layout
+
+    return load_layout(name)
 
 
 @dataclass(frozen=True)
@@ -46,20 +120,41 @@ class Condition:
     """One cell of the experiment: layout x robot x human x planner x parameters."""
 
     layout: str
-    robot: str
-    human: str
+    robot_agent: Agent
+    human_agent: Agent
     planner: str
     config: SimConfig
 
     @property
+    def robot(self) -> str:
+        return self.robot_agent.name
+
+    @property
+    def human(self) -> str:
+        return self.human_agent.name
+
+    def load_layout(self):
+        """The layout (loaded once per process)."""
+        return _cached_layout(self.layout)
+
+    @property
     def config_hash(self) -> str:
-        """Short stable hash of the simulator parameters (part of every run's key)."""
-        blob = json.dumps(self.config.model_dump(), sort_keys=True).encode()
-        return hashlib.sha1(blob).hexdigest()[:12]
+        """Short stable hash of the simulator parameters."""
+        return digest(self.config.model_dump(), 12)
 
     @property
     def label(self) -> str:
         return f"{self.layout}/{self.robot}"
+
+    def identity(self) -> dict:
+        """Everything that determines a run of this condition, but the seed."""
+        return {
+            "layout": self.load_layout().to_dict(),
+            "robot": self.robot_agent.identity(),
+            "human": self.human_agent.identity(),
+            "planner": self.planner,
+            "sim": self.config.model_dump(),
+        } | version_stamp()
 
 
 @dataclass(frozen=True)
@@ -67,51 +162,131 @@ class Run:
     condition: Condition
     seed: int
 
-    @property
-    def key(self) -> tuple:
+    @functools.cached_property
+    def run_id(self) -> str:
+        """Hash of everything that determines the run (the resume key)."""
+        return digest(self.condition.identity() | {"seed": self.seed}, 20)
+
+    def identity_row(self) -> dict:
+        """The identifying columns of the run's results row."""
         c = self.condition
-        return (c.layout, c.robot, c.human, c.planner, c.config_hash, self.seed)
+        stamp = version_stamp()
+        return {
+            "run_id": self.run_id,
+            "experiment": "",
+            "layout": c.layout,
+            "layout_hash": digest(c.load_layout().to_dict(), 12),
+            "robot": c.robot,
+            "robot_policy": c.robot_agent.policy,
+            "robot_options": _json(c.robot_agent.options),
+            "human": c.human,
+            "human_policy": c.human_agent.policy,
+            "human_options": _json(c.human_agent.options),
+            "planner": c.planner,
+            "config_hash": c.config_hash,
+            "seed": self.seed,
+            "version": stamp["version"],
+            "code": stamp["code"],
+        }
+
+
+def _json(d: dict) -> str:
+    import json
+
+    return json.dumps(d, sort_keys=True)
 
 
 class Experiment:
-    """A validated experiment: its conditions, runs and reference values."""
+    """A validated experiment: its conditions, runs and reference values.
 
-    def __init__(self, spec: ExperimentFile, source: str) -> None:
+    Args:
+        spec: the parsed file.
+        source: where it came from (for messages).
+        runs, planner, first_seed: command-line values (None: the file's, else the default).
+        sim: command-line simulator overrides (on top of the file's ``[sim]``).
+        layouts: command-line layouts (replace the file's).
+        humans: command-line humans (replace the file's).
+    """
+
+    def __init__(
+        self,
+        spec: ExperimentFile,
+        source: str,
+        runs: int | None = None,
+        planner: str | None = None,
+        first_seed: int | None = None,
+        sim: dict | None = None,
+        layouts: list[str] | None = None,
+        humans: list[str] | None = None,
+    ) -> None:
+        from sharedtable import random_layout
+        from sharedtable.sim.planning import PLANNERS
+
+        if humans:
+            try:
+                spec = ExperimentFile.model_validate(spec.model_dump() | {"humans": list(humans)})
+            except ValidationError as exc:
+                raise SharedTableError(f"--human: {datafiles.first_error(exc)}") from None
         self.spec = spec
         self.source = source
-        self.config = make_config(spec.sim, source=f"{source} [sim]")
+        self.sources: dict[str, str] = {"humans": "command line" if humans else source}
+        chosen = {}
+        for key, cli in (("runs", runs), ("planner", planner), ("first_seed", first_seed)):
+            if cli is not None:
+                chosen[key], self.sources[key] = cli, "command line"
+            elif getattr(spec, key) is not None:
+                chosen[key], self.sources[key] = getattr(spec, key), source
+            else:
+                chosen[key], self.sources[key] = DEFAULTS[key], "default"
+        self.n_runs: int = int(chosen["runs"])
+        self.planner: str = PLANNERS.check(chosen["planner"])
+        self.first_seed: int = int(chosen["first_seed"])
+        self.config = make_config(spec.sim | (sim or {}), source=f"{source} [sim]")
+        self.layout_specs = list(layouts) if layouts else list(spec.layouts)
+        self.sources["layouts"] = "command line" if layouts else source
+        names: list[str] = []
+        for s in self.layout_specs:
+            names += random_layout.expand(s)
+        self.layouts = list(dict.fromkeys(names))
+        total = len(self.layouts) * len(spec.robots) * len(spec.humans) * self.n_runs
+        if total > MAX_RUNS:
+            raise SharedTableError(
+                f"{source}: {total:,} runs ({len(self.layouts)} layouts x {len(spec.robots)} "
+                f"robots x {len(spec.humans)} humans x {self.n_runs} seeds); at most "
+                f"{MAX_RUNS:,} per experiment"
+            )
 
     @property
     def name(self) -> str:
         return self.spec.name
 
-    def with_overrides(
-        self, runs: int | None = None, planner: str | None = None, sim: dict | None = None
-    ) -> Experiment:
-        data = self.spec.model_dump()
-        if runs is not None:
-            data["runs"] = runs
-        if planner is not None:
-            data["planner"] = planner
-        if sim:
-            data["sim"] = data["sim"] | sim
-        return Experiment(ExperimentFile.model_validate(data), self.source)
+    def with_overrides(self, **cli) -> Experiment:
+        """The same file with other command-line values (see the constructor)."""
+        return Experiment(self.spec, self.source, **cli)
+
+    def agent(self, name: str) -> Agent:
+        v = self.spec.variants.get(name)
+        return Agent(name, v.policy, dict(v.options)) if v else Agent(name, name, {})
+
+    def check_layouts(self) -> None:
+        """Load every layout once (a bad name or file is one error line before any run)."""
+        for name in self.layouts:
+            _cached_layout(name)
 
     def conditions(self) -> list[Condition]:
         s = self.spec
         return [
-            Condition(lay, rob, hum, s.planner, self.config)
-            for lay in s.layouts
+            Condition(lay, self.agent(rob), self.agent(hum), self.planner, self.config)
+            for lay in self.layouts
             for rob in s.robots
             for hum in s.humans
         ]
 
     def runs(self) -> list[Run]:
-        s = self.spec
         return [
             Run(c, seed)
             for c in self.conditions()
-            for seed in range(s.first_seed, s.first_seed + s.runs)
+            for seed in range(self.first_seed, self.first_seed + self.n_runs)
         ]
 
     def paper_values(self) -> dict[tuple[str, str], PaperValue]:
@@ -123,11 +298,12 @@ def builtin_experiments() -> list[str]:
     return datafiles.builtin("experiment")
 
 
-def load_experiment(name_or_path: str | Path) -> Experiment:
-    """A built-in experiment by name (``paper``) or an experiment TOML file by path."""
+def load_experiment(name_or_path: str | Path, **cli) -> Experiment:
+    """A built-in experiment by name (``paper``, ...) or an experiment TOML file by path, with
+    command-line values (see :class:`Experiment`)."""
     text, source = datafiles.read_text("experiment", name_or_path)
     try:
         spec = ExperimentFile.model_validate(datafiles.parse_toml(text, source))
     except ValidationError as exc:
         raise SharedTableError(f"{source}: {datafiles.first_error(exc, ExperimentFile)}") from None
-    return Experiment(spec, source)
+    return Experiment(spec, source, **cli)

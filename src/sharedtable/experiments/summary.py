@@ -1,143 +1,344 @@
-"""The paper's Table I from a results table, with tests of the supportive effect.
+"""The summary of an experiment: the paper's Table I, the supportive effect with honest
+statistics, and every effect the paper's Sec. V text claims, checked one by one.
 
-Per condition: mean +- std (population std, ``ddof=0``, as a table of 10 runs would usually be
-reported; the choice is stated in the output) of ``task_time_s`` and ``safety_stops``, beside
-the paper's values. Per scenario, supportive vs task-oriented: Mann-Whitney U (two-sided), the
-rank-biserial correlation ``r = 1 - 2U / (n1 n2)`` (positive when supportive is larger) and a
-seeded bootstrap 95% CI of the difference of means (supportive - task-oriented). Failed runs
-(time limit) are counted and excluded from the statistics.
+**Scenarios and units of analysis.** A named layout (``easy``, ``hard``, a file) is one
+scenario; its runs differ only in the seed, so the unit of analysis is the *run*. The seeded
+random layouts of one ``random:N:SEED`` set form one scenario whose unit is the *layout*: per
+layout, the mean over its seeds; the supportive effect is the paired per-layout difference.
+
+**Tests** (supportive variant - task-oriented, per scenario, human model and metric):
+
+* unit = run: Mann-Whitney U (two-sided) and the rank-biserial correlation
+  ``2U / (n1 n2) - 1`` (positive: the supportive variant is larger); the 95% interval of the
+  difference of means is a seeded percentile bootstrap (``scipy.stats.bootstrap``, resampling
+  the runs of each condition). A condition whose metric does not vary over its runs is
+  *deterministic*: it is one value, not n samples, and is reported as such. Against a
+  deterministic condition the other one is tested by a one-sample Wilcoxon signed-rank test
+  of its runs against that value; when both are deterministic there is no test.
+* unit = layout: Wilcoxon signed-rank on the per-layout differences, the fraction of layouts
+  where the supportive variant is lower, and a bootstrap 95% interval of the mean difference
+  over layouts.
+
+Rows come sorted in the experiment's run order, and the bootstrap is seeded, so the summary does
+not depend on the number of worker processes. Failed runs (time limit) are counted and excluded.
 """
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 METRICS = ("task_time_s", "safety_stops")
-ROBOTS = ("task-oriented", "supportive")
+BASELINE = "task-oriented"
+N_BOOT = 2000
+_RANDOM = re.compile(r"random-(\d+)-\d+")
+
+
+def scenario_of(layout: str) -> str:
+    """A named layout is its own scenario; ``random-S-K`` belongs to the set ``random:S``."""
+    m = _RANDOM.fullmatch(layout)
+    return f"random:{m.group(1)}" if m else layout
 
 
 def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int = 0) -> dict:
-    """Summary dict (the content of ``summary.json``)."""
-    from scipy.stats import mannwhitneyu
-
+    """The summary dict (the content of ``summary.json``; see the module docstring)."""
     paper = paper or {}
-    rng = np.random.default_rng(seed)
-    out: dict = {"meta": meta or {}, "conditions": {}, "tests": {}, "effects": {}}
-    out["meta"]["std"] = "population (ddof=0)"
-    layouts = list(dict.fromkeys(df["layout"]))
-    for lay in layouts:
-        for rob in ROBOTS:
-            sub = df[(df["layout"] == lay) & (df["robot"] == rob)]
-            if not len(sub):
-                continue
-            ok = sub[~sub["failed"].astype(bool)]
-            entry = {
-                m: {"mean": float(ok[m].mean()), "std": float(ok[m].std(ddof=0))} for m in METRICS
+    df = df.assign(scenario=[scenario_of(x) for x in df["layout"]])
+    failed = df[df["failed"].astype(bool)]
+    n_failed = failed.groupby(["scenario", "robot", "human"]).size().to_dict()
+    df = df[~df["failed"].astype(bool)].reset_index(drop=True)
+    out: dict = {
+        "meta": dict(meta or {}) | {"std": "sample (ddof=1)", "failed_excluded": len(failed)},
+        "conditions": {},
+        "tests": [],
+        "effects": [],
+    }
+    humans = list(dict.fromkeys(df["human"]))
+    for (scen, rob, hum), sub in df.groupby(["scenario", "robot", "human"], sort=False):
+        key = f"{scen}/{rob}" if len(humans) == 1 else f"{scen}/{rob}/{hum}"
+        unit = "layout" if scen.startswith("random:") else "run"
+        entry: dict = {"scenario": scen, "robot": rob, "human": hum, "unit": unit}
+        for m in METRICS:
+            vals = _unit_values(sub, m, unit)
+            entry[m] = {
+                "mean": float(vals.mean()),
+                "std": float(vals.std(ddof=1)) if len(vals) > 1 else 0.0,
+                "deterministic": bool(np.all(vals == vals[0])),
             }
-            entry["n"] = int(len(ok))
-            entry["failed"] = int(len(sub) - len(ok))
-            ref = paper.get((lay, rob))
-            if ref is not None:
-                entry["paper"] = {
-                    m: {"mean": getattr(ref, m)[0], "std": getattr(ref, m)[1]} for m in METRICS
-                }
-            out["conditions"][f"{lay}/{rob}"] = entry
-        a = df[(df["layout"] == lay) & (df["robot"] == "task-oriented") & ~df["failed"]]
-        b = df[(df["layout"] == lay) & (df["robot"] == "supportive") & ~df["failed"]]
-        if len(a) and len(b):
-            tests = {}
+        entry["n"] = int(sub["layout"].nunique() if unit == "layout" else len(sub))
+        entry["runs"] = int(len(sub))
+        entry["failed"] = int(n_failed.get((scen, rob, hum), 0))
+        ref = paper.get((scen, rob))
+        if ref is not None and len(humans) >= 1:
+            entry["paper"] = {
+                m: {"mean": getattr(ref, m)[0], "std": getattr(ref, m)[1]} for m in METRICS
+            }
+        out["conditions"][key] = entry
+    rng = np.random.default_rng(seed)
+    for (scen, hum), sub in df.groupby(["scenario", "human"], sort=False):
+        robots = list(dict.fromkeys(sub["robot"]))
+        if BASELINE not in robots:
+            continue
+        base = sub[sub["robot"] == BASELINE]
+        for rob in robots:
+            if rob == BASELINE:
+                continue
+            other = sub[sub["robot"] == rob]
             for m in METRICS:
-                x, y = a[m].to_numpy(float), b[m].to_numpy(float)
-                if np.all(x == x[0]) and np.all(y == y[0]) and x[0] == y[0]:
-                    u, p = len(x) * len(y) / 2.0, 1.0
-                else:
-                    u, p = mannwhitneyu(y, x, alternative="two-sided")
-                boot = [
-                    rng.choice(y, len(y)).mean() - rng.choice(x, len(x)).mean() for _ in range(2000)
-                ]
-                tests[m] = {
-                    "test": "Mann-Whitney U (supportive vs task-oriented)",
-                    "U": float(u),
-                    "p": float(p),
-                    "rank_biserial": float(2.0 * u / (len(x) * len(y)) - 1.0),
-                    "diff_mean": float(y.mean() - x.mean()),
-                    "ci95": [float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))],
-                }
-            out["tests"][lay] = tests
-    out["effects"] = paper_effects(out["conditions"])
+                test = (
+                    _paired_layout_test(base, other, m, rng)
+                    if scen.startswith("random:")
+                    else _run_test(base[m].to_numpy(float), other[m].to_numpy(float), rng)
+                )
+                out["tests"].append(
+                    {"scenario": scen, "human": hum, "robot": rob, "metric": m} | test
+                )
+    out["effects"] = paper_effects(out["tests"], df)
     return out
 
 
-def paper_effects(cond: dict) -> dict:
-    """The paper's qualitative claims, checked on the reproduction (True/False)."""
+def _unit_values(sub, metric: str, unit: str) -> np.ndarray:
+    if unit == "layout":
+        return sub.groupby("layout", sort=False)[metric].mean().to_numpy(float)
+    return sub[metric].to_numpy(float)
 
-    def get(lay, rob, m):
-        c = cond.get(f"{lay}/{rob}")
-        return None if c is None else c[m]["mean"]
 
-    eff = {}
-    for lay in ("easy", "hard"):
-        t_to, t_s = get(lay, "task-oriented", "task_time_s"), get(lay, "supportive", "task_time_s")
-        s_to, s_s = (
-            get(lay, "task-oriented", "safety_stops"),
-            get(lay, "supportive", "safety_stops"),
-        )
-        if None in (t_to, t_s, s_to, s_s):
-            continue
-        eff[f"supportive slower ({lay})"] = bool(t_s > t_to)
-        eff[f"supportive fewer stops ({lay})"] = bool(s_s < s_to)
-    s = {
-        k: get(*k.split("/"), "safety_stops")
-        for k in ("easy/task-oriented", "easy/supportive", "hard/task-oriented", "hard/supportive")
+def _bootstrap_ci(data: tuple, stat, rng) -> list[float]:
+    from scipy.stats import bootstrap
+
+    if all(np.all(d == d[0]) for d in data):
+        v = float(stat(*data))
+        return [v, v]
+    res = bootstrap(
+        data, stat, n_resamples=N_BOOT, method="percentile", random_state=rng, vectorized=False
+    )
+    return [float(res.confidence_interval.low), float(res.confidence_interval.high)]
+
+
+def _run_test(x: np.ndarray, y: np.ndarray, rng) -> dict:
+    """Supportive ``y`` vs task-oriented ``x``, unit = run (see the module docstring)."""
+    from scipy.stats import mannwhitneyu, wilcoxon
+
+    det_x, det_y = bool(np.all(x == x[0])), bool(np.all(y == y[0]))
+    d = {
+        "unit": "run",
+        "n": [int(len(x)), int(len(y))],
+        "deterministic": {"task-oriented": det_x, "variant": det_y},
+        "diff_mean": float(y.mean() - x.mean()),
+        "ci95": _bootstrap_ci((x, y), lambda a, b: np.mean(b) - np.mean(a), rng),
     }
-    if None not in s.values():
-        eff["task-oriented stops hard > easy"] = bool(
-            s["hard/task-oriented"] > s["easy/task-oriented"]
-        )
-        red_e = 1 - s["easy/supportive"] / s["easy/task-oriented"] if s["easy/task-oriented"] else 0
-        red_h = 1 - s["hard/supportive"] / s["hard/task-oriented"] if s["hard/task-oriented"] else 0
-        eff["relative stop reduction larger on hard"] = bool(red_h > red_e)
-        eff["supportive stops on hard < 50% of task-oriented"] = bool(
-            s["hard/supportive"] < 0.5 * s["hard/task-oriented"]
-        )
+    if det_x and det_y:
+        return d | {"test": "none (both conditions deterministic)", "p": None}
+    if det_x or det_y:
+        varying, value = (y, x[0]) if det_x else (x, y[0])
+        if np.all(varying == value):
+            return d | {"test": "none (identical values)", "p": 1.0}
+        res = wilcoxon(varying - value)
+        return d | {
+            "test": "one-sample Wilcoxon signed-rank against the deterministic condition",
+            "statistic": float(res.statistic),
+            "p": float(res.pvalue),
+        }
+    u, p = mannwhitneyu(y, x, alternative="two-sided")
+    return d | {
+        "test": "Mann-Whitney U",
+        "statistic": float(u),
+        "p": float(p),
+        "rank_biserial": float(2.0 * u / (len(x) * len(y)) - 1.0),
+    }
+
+
+def _paired_layout_test(base, other, metric: str, rng) -> dict:
+    """Per-layout means, paired by layout; unit = layout (see the module docstring)."""
+    from scipy.stats import wilcoxon
+
+    a = base.groupby("layout")[metric].mean()
+    b = other.groupby("layout")[metric].mean()
+    common = a.index.intersection(b.index)
+    diff = (b[common] - a[common]).to_numpy(float)
+    d = {
+        "unit": "layout",
+        "n": int(len(diff)),
+        "diff_mean": float(diff.mean()) if len(diff) else float("nan"),
+        "ci95": _bootstrap_ci((diff,), np.mean, rng) if len(diff) else [None, None],
+        "fraction_lower": float(np.mean(diff < 0)) if len(diff) else None,
+        "fraction_higher": float(np.mean(diff > 0)) if len(diff) else None,
+    }
+    if len(diff) < 2 or np.all(diff == 0):
+        return d | {"test": "none (fewer than 2 layouts, or no difference)", "p": None}
+    res = wilcoxon(diff)
+    return d | {
+        "test": "Wilcoxon signed-rank on per-layout differences",
+        "statistic": float(res.statistic),
+        "p": float(res.pvalue),
+    }
+
+
+def paper_effects(tests: list[dict], df) -> list[dict]:
+    """Every effect of the paper's Sec. V text (and Table I), checked: ``holds`` is True/False.
+
+    Directions are read from the means (for layout sets, the mean per-layout difference); the
+    matching test and its p-value are in ``tests``. Checked per human model, for the
+    ``supportive`` robot (the paper's supportive robot; other variants are in ``tests``).
+    """
+    eff = []
+    by = {(t["scenario"], t["human"], t["robot"], t["metric"]): t for t in tests}
+    for scen, hum, rob, m in list(by):
+        if rob != "supportive":
+            continue
+        t = by[(scen, hum, rob, m)]
+        if m == "task_time_s":
+            claim, holds = f"supportive slower ({scen})", t["diff_mean"] > 0
+        else:
+            claim, holds = f"supportive fewer stops ({scen})", t["diff_mean"] < 0
+        eff.append(_effect(claim, "Sec. V", holds, t, hum))
+    humans = list(dict.fromkeys(t["human"] for t in tests))
+    for hum in humans:
+        e = {m: by.get(("easy", hum, "supportive", m)) for m in METRICS}
+        h = {m: by.get(("hard", hum, "supportive", m)) for m in METRICS}
+        if all(e.values()) and all(h.values()):
+            eff.append(
+                _effect(
+                    "larger supportive effect on hard: task time",
+                    "Sec. V",
+                    h["task_time_s"]["diff_mean"] > e["task_time_s"]["diff_mean"],
+                    {"easy": e["task_time_s"]["diff_mean"], "hard": h["task_time_s"]["diff_mean"]},
+                    hum,
+                )
+            )
+            eff.append(
+                _effect(
+                    "larger supportive effect on hard: safety stops",
+                    "Sec. V",
+                    -h["safety_stops"]["diff_mean"] > -e["safety_stops"]["diff_mean"],
+                    {
+                        "easy": e["safety_stops"]["diff_mean"],
+                        "hard": h["safety_stops"]["diff_mean"],
+                    },
+                    hum,
+                )
+            )
+        sub = df[df["human"] == hum]
+        mean = {
+            (lay, rob): g["safety_stops"].mean()
+            for (lay, rob), g in sub.groupby(["layout", "robot"])
+        }
+        if all(k in mean for k in (("hard", BASELINE), ("hard", "supportive"))):
+            s_to, s_s = mean[("hard", BASELINE)], mean[("hard", "supportive")]
+            eff.append(
+                _effect(
+                    "supportive stops on hard < 50% of task-oriented",
+                    "Sec. V",
+                    bool(s_s < 0.5 * s_to),
+                    {"supportive": float(s_s), "task-oriented": float(s_to)},
+                    hum,
+                )
+            )
+        if all(k in mean for k in (("easy", BASELINE), ("hard", BASELINE))):
+            eff.append(
+                _effect(
+                    "task-oriented stops hard > easy",
+                    "Table I",
+                    bool(mean[("hard", BASELINE)] > mean[("easy", BASELINE)]),
+                    {
+                        "easy": float(mean[("easy", BASELINE)]),
+                        "hard": float(mean[("hard", BASELINE)]),
+                    },
+                    hum,
+                )
+            )
+        sup = sub[sub["robot"] == "supportive"]
+        if len(sup):
+            frac = float(np.mean(sup["robot_time_s"] > sup["human_time_s"]))
+            eff.append(
+                _effect(
+                    "supportive robot always slower than the human",
+                    "Sec. V",
+                    frac == 1.0,
+                    {"fraction_of_runs": frac},
+                    hum,
+                )
+            )
     return eff
 
 
+def _effect(claim: str, source: str, holds, detail, human: str) -> dict:
+    if isinstance(detail, dict) and "diff_mean" in detail:
+        detail = {k: detail[k] for k in ("diff_mean", "ci95", "p", "unit") if k in detail}
+    return {
+        "claim": claim,
+        "source": source,
+        "human": human,
+        "holds": bool(holds),
+        "detail": detail,
+    }
+
+
+def _fmt(v, digits: int = 2) -> str:
+    return "-" if v is None else f"{v:.{digits}f}"
+
+
 def markdown(summary: dict) -> str:
-    """The summary as markdown tables: Table I beside the paper, tests, effects."""
+    """The summary as markdown: Table I beside the paper, the tests, the paper's effects."""
+    conds = summary["conditions"]
     lines = [
-        "| Scenario | Robot mode | Task time (s) | Paper | Safety stops | Paper | n |",
-        "|---|---|---|---|---|---|---|",
+        "| Scenario | Robot | Human | Task time (s) | Paper | Safety stops | Paper | n (unit) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for key, c in summary["conditions"].items():
-        lay, rob = key.split("/")
+    for c in conds.values():
         p = c.get("paper", {})
 
-        def fmt(m, src):
-            return f"{src[m]['mean']:.2f} ± {src[m]['std']:.2f}" if m in src else "-"
+        def fmt(m, src, c=c):
+            if m not in src:
+                return "-"
+            s = f"{src[m]['mean']:.2f} ± {src[m]['std']:.2f}"
+            return s + " (deterministic)" if src is c and src[m]["deterministic"] else s
 
-        n = f"{c['n']}" + (f" ({c['failed']} failed)" if c["failed"] else "")
         lines.append(
-            f"| {lay} | {rob} | {fmt('task_time_s', c)} | {fmt('task_time_s', p)} | "
-            f"{fmt('safety_stops', c)} | {fmt('safety_stops', p)} | {n} |"
+            f"| {c['scenario']} | {c['robot']} | {c['human']} | {fmt('task_time_s', c)} | "
+            f"{fmt('task_time_s', p)} | {fmt('safety_stops', c)} | {fmt('safety_stops', p)} | "
+            f"{c['n']} ({c['unit']}s) |"
         )
     if summary["tests"]:
         lines += [
             "",
-            "| Scenario | Metric | S - TO (mean) | 95% CI | U | p | rank-biserial |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for lay, tests in summary["tests"].items():
-            for m, t in tests.items():
-                ci = f"[{t['ci95'][0]:+.2f}, {t['ci95'][1]:+.2f}]"
-                lines.append(
-                    f"| {lay} | {m} | {t['diff_mean']:+.2f} | {ci} | {t['U']:.1f} | "
-                    f"{t['p']:.3g} | {t['rank_biserial']:+.2f} |"
-                )
-    if summary["effects"]:
-        lines += [
+            "Supportive variant - task-oriented:",
             "",
-            "Paper's effects: "
-            + "; ".join(f"{k}: {'yes' if v else 'NO'}" for k, v in summary["effects"].items()),
+            "| Scenario | Human | Robot | Metric | Difference (mean) | 95% CI | Test | p | "
+            "Layouts lower |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
+        for t in summary["tests"]:
+            lo, hi = t["ci95"]
+            ci = "-" if lo is None else f"[{lo:+.2f}, {hi:+.2f}]"
+            p = "-" if t.get("p") is None else f"{t['p']:.3g}"
+            frac = t.get("fraction_lower")
+            lines.append(
+                f"| {t['scenario']} | {t['human']} | {t['robot']} | {t['metric']} | "
+                f"{t['diff_mean']:+.2f} | {ci} | {t['test']} | {p} | "
+                f"{'-' if frac is None else f'{100 * frac:.0f}%'} |"
+            )
+    if summary["effects"]:
+        held = sum(e["holds"] for e in summary["effects"])
+        lines += ["", f"The paper's effects ({held} of {len(summary['effects'])} hold):", ""]
+        for e in summary["effects"]:
+            lines.append(
+                f"- {'holds' if e['holds'] else 'DOES NOT HOLD'}: {e['claim']} "
+                f"[{e['source']}; human {e['human']}]"
+            )
+    m = summary.get("meta", {})
+    lines += [
+        "",
+        "Unit of analysis: the run for a named layout, the layout for a random-layout set "
+        "(per-layout means, paired). Std: sample (ddof=1).",
+    ]
+    if "runs_reused" in m:
+        lines.append(
+            f"Runs: {m.get('runs_executed_now', 0)} simulated now, {m['runs_reused']} reused "
+            f"from the results folder; planner {m.get('planner')} and "
+            f"{m.get('runs_per_condition')} runs per condition "
+            f"(from: {m.get('sources', {}).get('planner')}, "
+            f"{m.get('sources', {}).get('runs')})."
+        )
     return "\n".join(lines) + "\n"

@@ -41,11 +41,28 @@ def register(registry: Registry[PolicyFactory], name: str):
     return deco
 
 
-def make_robot_policy(name: str, model: ConflictModel) -> Policy:
-    """A registered robot policy by name (``task-oriented``, ``supportive``)."""
-    return ROBOT_POLICIES.get(name)(model)
+def policy_options(registry: Registry[PolicyFactory], name: str, options: dict | None = None):
+    """The validated options of a registered policy (its ``Options`` model), or one error line
+    naming the policy and the bad option."""
+    from pydantic import ValidationError
+
+    from sharedtable.datafiles import first_error
+    from sharedtable.errors import SharedTableError
+
+    cls = registry.get(name)
+    try:
+        return cls.Options.model_validate(options or {})
+    except ValidationError as exc:
+        raise SharedTableError(
+            f"{registry.kind} {name!r}: {first_error(exc, cls.Options)}"
+        ) from None
 
 
-def make_human_policy(name: str, model: ConflictModel) -> Policy:
-    """A registered human policy by name (``closest``)."""
-    return HUMAN_POLICIES.get(name)(model)
+def make_robot_policy(name: str, model: ConflictModel, options: dict | None = None) -> Policy:
+    """A registered robot policy by name (``task-oriented``, ``supportive``, ...) with options."""
+    return ROBOT_POLICIES.get(name)(model, policy_options(ROBOT_POLICIES, name, options))
+
+
+def make_human_policy(name: str, model: ConflictModel, options: dict | None = None) -> Policy:
+    """A registered human model by name (``closest``, ``stochastic``) with options."""
+    return HUMAN_POLICIES.get(name)(model, policy_options(HUMAN_POLICIES, name, options))

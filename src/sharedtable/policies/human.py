@@ -1,38 +1,154 @@
-"""The simulated human of the paper (Sec. V): task-oriented, closest blocks first."""
+"""Simulated humans: a choice rule (which block next) and a motion timing model.
+
+``closest``
+    The paper's simulated human (Sec. V): task-oriented, the closest block first, no delay, no
+    speed variability. Deterministic.
+``stochastic`` (the default of the experiments)
+    The same task, with three documented sources of human variability (``docs/simulation.md``):
+
+    * *choice noise*: a Boltzmann ("noisy-rational") choice over reach distance,
+      ``P(b) ~ exp(-(d_b - d_min) / temperature_m)``, the standard human model of HRI planning
+      (Baker, Saxe & Tenenbaum 2009, *Cognition* 113; Sadigh et al. 2016, RSS);
+    * *reaction delay* before each action (the turn signal to movement onset): lognormal with
+      mean 0.30 s and sd 0.08 s, a choice reaction time among a few alternatives (Hick 1952;
+      Luce 1986, *Response Times*: simple visual RT about 0.2 s, choice RT 0.3-0.45 s);
+    * *speed variability* per motion (reach, carry, retract): a lognormal speed factor with
+      mean 1 and coefficient of variation 0.10, the movement-time variability of aimed reaches
+      (Schmidt et al. 1979, *Psychological Review* 86: 415-451, report CVs of 5-10%).
+
+The simulator reads a human's :class:`HumanTiming`; the symbolic game uses only the choice rule.
+"""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from sharedtable.actions import IDLE, Action, task_action
-from sharedtable.board import BoardState, Owner
+from sharedtable.board import Block, BoardState, Owner
 from sharedtable.conflicts import ConflictModel
 from sharedtable.policies.base import HUMAN_POLICIES, register
 
 
-@register(HUMAN_POLICIES, "closest")
-class ClosestFirstHuman:
-    """Moves its own blocks to their slots, the closest first.
+@dataclass(frozen=True)
+class HumanTiming:
+    """How a simulated human's motions vary (all zero: the deterministic human).
 
-    Distance: Euclidean, in metres, from the human arm's base to the block's cell centre.
-    Ties (equal to 1e-9 m): the lower row, then the lower column, then the block id.
-    Deterministic: the ``rng`` is not used.
+    Attributes:
+        reaction_mean_s: [s] mean delay from the start of a turn to the start of the reach.
+        reaction_sd_s: [s] standard deviation of that delay (lognormal).
+        speed_cv: coefficient of variation of the per-motion speed factor (lognormal, mean 1).
     """
+
+    reaction_mean_s: float = 0.0
+    reaction_sd_s: float = 0.0
+    speed_cv: float = 0.0
+
+    @property
+    def deterministic(self) -> bool:
+        return self.reaction_mean_s == 0.0 and self.speed_cv == 0.0
+
+    def reaction_delay(self, rng: np.random.Generator) -> float:
+        """[s] one reaction delay."""
+        return _lognormal(rng, self.reaction_mean_s, self.reaction_sd_s)
+
+    def speed_factor(self, rng: np.random.Generator) -> float:
+        """One motion's speed factor (multiplies the joint speed limit)."""
+        return _lognormal(rng, 1.0, self.speed_cv) if self.speed_cv > 0 else 1.0
+
+
+def _lognormal(rng: np.random.Generator, mean: float, sd: float) -> float:
+    if mean <= 0.0:
+        return 0.0
+    if sd <= 0.0:
+        return mean
+    sigma2 = math.log1p((sd / mean) ** 2)
+    return float(rng.lognormal(math.log(mean) - sigma2 / 2.0, math.sqrt(sigma2)))
+
+
+class _DistanceRanking:
+    """Distance [m] from the human arm's base to a block's cell centre, and the tie order."""
 
     def __init__(self, model: ConflictModel) -> None:
         self.geometry = model.geometry
         self._base = np.array(model.geometry.arm(Owner.HUMAN).base_xy)
 
-    def reset(self, state: BoardState) -> None:
-        pass
-
-    def distance(self, block) -> float:
+    def distance(self, block: Block) -> float:
         """[m] from the human's base to the block."""
         return float(np.hypot(*(self.geometry.location_xy(block.location) - self._base)))
 
-    def act(self, state: BoardState, rng: np.random.Generator) -> Action:
+    def ranked(self, state: BoardState) -> list[tuple[float, Block]]:
+        """The human's blocks still on the grid, nearest first (ties: row, column, id)."""
         todo = [b for b in state.unplaced(Owner.HUMAN) if b.cell is not None]
-        if not todo:
+        keyed = [(round(self.distance(b), 9), b) for b in todo]
+        return sorted(keyed, key=lambda kb: (kb[0], kb[1].cell.row, kb[1].cell.col, kb[1].id))
+
+
+@register(HUMAN_POLICIES, "closest")
+class ClosestFirstHuman(_DistanceRanking):
+    """Moves its own blocks to their slots, the closest first (the paper's simulated human).
+
+    Distance: Euclidean, in metres, from the human arm's base to the block's cell centre.
+    Ties (equal to 1e-9 m): the lower row, then the lower column, then the block id.
+    Deterministic: the ``rng`` is not used, and its motions have no timing noise.
+    """
+
+    class Options(BaseModel):
+        """The closest-first human has no options."""
+
+        model_config = ConfigDict(extra="forbid", frozen=True)
+
+    timing = HumanTiming()
+
+    def __init__(self, model: ConflictModel, options: Options | None = None) -> None:
+        super().__init__(model)
+        self.options = options or self.Options()
+
+    def reset(self, state: BoardState) -> None:
+        pass
+
+    def act(self, state: BoardState, rng: np.random.Generator) -> Action:
+        ranked = self.ranked(state)
+        return task_action(ranked[0][1]) if ranked else IDLE
+
+
+class StochasticOptions(BaseModel):
+    """Parameters of the stochastic human (sources in the module docstring)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    temperature_m: float = Field(
+        0.03, ge=0, le=10, description="Boltzmann choice temperature over reach distance [m]"
+    )
+    reaction_mean_s: float = Field(0.30, ge=0, le=10, description="mean reaction delay [s]")
+    reaction_sd_s: float = Field(0.08, ge=0, le=10, description="sd of the reaction delay [s]")
+    speed_cv: float = Field(0.10, ge=0, le=1, description="CV of the per-motion speed factor")
+
+
+@register(HUMAN_POLICIES, "stochastic")
+class StochasticHuman(_DistanceRanking):
+    """A noisy-rational, variably timed human (see the module docstring)."""
+
+    Options = StochasticOptions
+
+    def __init__(self, model: ConflictModel, options: StochasticOptions | None = None) -> None:
+        super().__init__(model)
+        self.options = o = options or StochasticOptions()
+        self.timing = HumanTiming(o.reaction_mean_s, o.reaction_sd_s, o.speed_cv)
+
+    def reset(self, state: BoardState) -> None:
+        pass
+
+    def act(self, state: BoardState, rng: np.random.Generator) -> Action:
+        ranked = self.ranked(state)
+        if not ranked:
             return IDLE
-        best = min(todo, key=lambda b: (round(self.distance(b), 9), b.cell.row, b.cell.col, b.id))
-        return task_action(best)
+        tau = self.options.temperature_m
+        if tau == 0.0 or len(ranked) == 1:
+            return task_action(ranked[0][1])
+        d = np.array([dist for dist, _ in ranked])
+        w = np.exp(-(d - d[0]) / tau)
+        return task_action(ranked[int(rng.choice(len(ranked), p=w / w.sum()))][1])

@@ -1,10 +1,25 @@
-"""The paper's robot policies (Sec. IV-B, IV-C): task-oriented and supportive."""
+"""The paper's robot policies (Sec. IV-B, IV-C): task-oriented and supportive.
+
+The supportive robot's rules depart from a literal reading of the paper in three documented
+ways, each a switch of :class:`SupportiveOptions` (``docs/layouts.md``); the registered
+``supportive-literal`` policy has all three set to the paper's text.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
-from sharedtable.actions import IDLE, Action, apply, is_feasible, supportive_target, task_action
+from sharedtable.actions import (
+    IDLE,
+    Action,
+    TargetRank,
+    apply,
+    is_feasible,
+    on_robot_side,
+    supportive_target,
+    task_action,
+)
 from sharedtable.board import BoardState, Owner
 from sharedtable.conflicts import ConflictModel
 from sharedtable.policies.base import ROBOT_POLICIES, register
@@ -23,8 +38,14 @@ def _random_task_action(state: BoardState, rng: np.random.Generator) -> Action:
 class TaskOrientedRobot:
     """``a_R ~ Uniform(A^TO(s))``: moves only its own blocks, in random order."""
 
-    def __init__(self, model: ConflictModel) -> None:
+    class Options(BaseModel):
+        """The task-oriented robot has no options."""
+
+        model_config = ConfigDict(extra="forbid", frozen=True)
+
+    def __init__(self, model: ConflictModel, options: Options | None = None) -> None:
         self.model = model
+        self.options = options or self.Options()
 
     def reset(self, state: BoardState) -> None:
         pass
@@ -33,7 +54,39 @@ class TaskOrientedRobot:
         return _random_task_action(state, rng)
 
 
-def build_plan(state: BoardState, model: ConflictModel, min_row: int = 1) -> list[Action]:
+class SupportiveOptions(BaseModel):
+    """The supportive robot's switches (defaults: this project's rules; see the module doc)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    target: TargetRank = Field(
+        "fewest-conflicts",
+        description="supportive target: the closest empty cell nearer to the human (paper), or "
+        "the one leaving the fewest conflicts, then the closest",
+    )
+    only_robot_side: bool = Field(
+        False, description="only human blocks closer to the robot may be moved (paper: true)"
+    )
+    include_release: bool | None = Field(
+        None,
+        description="the conflict model also poses the robot at the block's destination "
+        "(paper: false; None: the layout's [conflict] setting, true by default)",
+    )
+    min_row: int = Field(
+        1, ge=0, description="lowest row a supportive target may be in (0 = row A; default B)"
+    )
+
+
+PAPER_LITERAL = {"target": "closest", "only_robot_side": True, "include_release": False}
+
+
+def build_plan(
+    state: BoardState,
+    model: ConflictModel,
+    min_row: int = 1,
+    rank: TargetRank = "fewest-conflicts",
+    only_robot_side: bool = False,
+) -> list[Action]:
     """The supportive policy list pi, by the paper's three rules, on a simulated board.
 
     ``B`` starts as every unplaced block on the grid (layout order). Repeat until no new action:
@@ -42,10 +95,12 @@ def build_plan(state: BoardState, model: ConflictModel, min_row: int = 1) -> lis
     2. if some robot block in ``B`` conflicts with no human block in ``B``, take the first such
        (layout order), append its task action, remove it from ``B`` and move it on the copy;
     3. else take the human block in ``B`` that conflicts with the most robot blocks in ``B``
-       (ties: layout order), append its supportive action (target by
+       (ties: layout order; with ``only_robot_side`` only blocks on the robot's side are
+       candidates), append its supportive action (target by
        :func:`~sharedtable.actions.supportive_target` against the robot blocks in ``B``),
        remove it from ``B`` and move it on the copy. A human block with no target is removed
-       from ``B`` without an action.
+       from ``B`` without an action. When there is no candidate, no new action is generated
+       and pi ends (execution then falls back to random task actions, as the paper says).
 
     Every robot block's task action appears exactly once; each human block is moved at most
     once.
@@ -59,12 +114,17 @@ def build_plan(state: BoardState, model: ConflictModel, min_row: int = 1) -> lis
         if not robots:
             return plan
         free = [rb for rb in robots if not any(model(sim, rb, hb) for hb in humans)]
+        candidates = [
+            hb for hb in humans if not only_robot_side or on_robot_side(hb, model.geometry)
+        ]
         if free:
             action = task_action(free[0])
+        elif not candidates:  # rule 3 generates nothing: pi ends (execution falls back)
+            return plan
         else:
-            counts = [sum(model(sim, rb, hb) for rb in robots) for hb in humans]
-            hb = humans[int(np.argmax(counts))]
-            target = supportive_target(sim, hb, model, robots, min_row)
+            counts = [sum(model(sim, rb, hb) for rb in robots) for hb in candidates]
+            hb = candidates[int(np.argmax(counts))]
+            target = supportive_target(sim, hb, model, robots, min_row, rank)
             pool.remove(hb.id)
             if target is None:
                 continue
@@ -90,16 +150,28 @@ class SupportiveRobot:
       when no target is left. A stale action is never executed.
 
     Executed entries are dropped. With no feasible entry, a random feasible task action.
+
+    Args:
+        model: the conflict model of the layout (re-made with ``include_release`` if the
+            options override it).
+        options: the switches (:class:`SupportiveOptions`).
     """
 
-    def __init__(self, model: ConflictModel, min_row: int = 1) -> None:
+    Options = SupportiveOptions
+
+    def __init__(self, model: ConflictModel, options: SupportiveOptions | None = None) -> None:
+        self.options = options or SupportiveOptions()
+        release = self.options.include_release
+        if release is not None and release != model.include_release:
+            model = ConflictModel(model.geometry, model.model, model.distance_m, release)
         self.model = model
-        self.min_row = min_row
+        self.min_row = self.options.min_row
         self.plan: list[Action] = []
         self._pending: list[Action] = []
 
     def reset(self, state: BoardState) -> None:
-        self.plan = build_plan(state, self.model, self.min_row)
+        o = self.options
+        self.plan = build_plan(state, self.model, o.min_row, o.target, o.only_robot_side)
         self._pending = list(self.plan)
 
     def _current(self, state: BoardState, action: Action) -> Action | None:
@@ -112,7 +184,9 @@ class SupportiveRobot:
         if not any(self.model(state, rb, b) for rb in robots):
             return None
         if not is_feasible(state, action, Owner.ROBOT):
-            target = supportive_target(state, b, self.model, robots, self.min_row)
+            target = supportive_target(
+                state, b, self.model, robots, self.min_row, self.options.target
+            )
             if target is None:
                 return None
             action = Action("supportive", b.id, b.location, target)
@@ -127,3 +201,17 @@ class SupportiveRobot:
                 del self._pending[i]
                 return action
         return _random_task_action(state, rng)
+
+
+@register(ROBOT_POLICIES, "supportive-literal")
+class LiteralSupportiveRobot(SupportiveRobot):
+    """The supportive robot with the paper's rules read literally (closest target, robot-side
+    blocks only, no release pose in the conflict model)."""
+
+    class Options(SupportiveOptions):
+        target: TargetRank = PAPER_LITERAL["target"]
+        only_robot_side: bool = PAPER_LITERAL["only_robot_side"]
+        include_release: bool | None = PAPER_LITERAL["include_release"]
+
+    def __init__(self, model: ConflictModel, options: SupportiveOptions | None = None) -> None:
+        super().__init__(model, options or self.Options())

@@ -1,6 +1,7 @@
 """Per-arm motion: the phases of one pick-and-place action and their planning.
 
-An action runs through :class:`Phase` ``REACH -> GRASP -> CARRY -> RELEASE``; an agent that
+An action runs through :class:`Phase` ``(REACT ->) REACH -> GRASP -> CARRY -> RELEASE``; an
+agent that
 finished early (or has nothing to do) ``RETRACT``\\ s to its rest pose and then ``WAITS``. Each
 moving phase is planned in joint space when it starts (:class:`MotionPlanner`), around the
 other arm as it stands, and followed at the arm's joint speed (:class:`Trajectory`). A query
@@ -18,6 +19,7 @@ import numpy as np
 from sharedtable.actions import IDLE, Action
 from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry
+from sharedtable.policies.human import HumanTiming
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.trajectory import Trajectory
@@ -26,6 +28,7 @@ from sharedtable.sim.trajectory import Trajectory
 class Phase(enum.Enum):
     """Where an arm is in its action."""
 
+    REACT = "react"
     REACH = "reach"
     GRASP = "grasp"
     CARRY = "carry"
@@ -40,8 +43,8 @@ class Phase(enum.Enum):
 
     @property
     def dwelling(self) -> bool:
-        """A phase that stands still for a dwell time."""
-        return self in (Phase.GRASP, Phase.RELEASE)
+        """A phase that stands still for a dwell time (reaction, grasp, release)."""
+        return self in (Phase.REACT, Phase.GRASP, Phase.RELEASE)
 
 
 @dataclass
@@ -50,9 +53,12 @@ class ArmMotion:
 
     owner: Owner
     arm: ArmGeometry
-    speed: float  # [rad/s] joint speed limit
+    base_speed: float  # [rad/s] joint speed limit
     rest: tuple[float, float]  # [rad] rest configuration
     q: tuple[float, float]  # [rad] current configuration
+    timing: HumanTiming | None = None  # a simulated human's motion variability
+    speed: float = 0.0  # [rad/s] the current motion's speed (base speed x a sampled factor)
+    react_s: float = 0.0  # [s] the current reaction delay
     action: Action = IDLE
     phase: Phase = Phase.WAITING
     traj: Trajectory | None = None
@@ -60,6 +66,9 @@ class ArmMotion:
     retry_at: float = -1.0  # [s] world time of the next planning attempt (blocked query)
     released: bool = True  # the action of this turn is complete
     held_block: str | None = None
+
+    def __post_init__(self) -> None:
+        self.speed = self.speed or self.base_speed
 
     def start(self, action: Action) -> None:
         """Begin a turn's action (``IDLE``: retract and wait)."""
@@ -155,18 +164,34 @@ class PhaseMachine:
     """Advances an arm through its phases (the transitions of :class:`Phase`).
 
     :meth:`advance` returns the block id an arm released in this step (the engine moves the
-    block on its board), else None.
+    block on its board), else None. An arm with a :class:`HumanTiming` waits a sampled reaction
+    delay before each reach and moves each motion at a sampled speed factor, drawn from
+    ``rng`` (the engine's own stream; nothing is drawn for a deterministic timing).
     """
 
-    def __init__(self, motion: MotionPlanner, config: SimConfig) -> None:
+    def __init__(self, motion: MotionPlanner, config: SimConfig, rng=None) -> None:
         self.motion = motion
         self.config = config
+        self.rng = rng
+
+    def begin(self, ag: ArmMotion, other: ArmMotion, action: Action, now: float) -> None:
+        """Start a turn's action: react (a variable human), reach, or retract when idle."""
+        ag.start(action)
+        if action.is_idle:
+            self.enter(ag, other, Phase.RETRACT, now)
+        elif ag.timing is not None and ag.timing.reaction_mean_s > 0:
+            ag.react_s = ag.timing.reaction_delay(self.rng)
+            self.enter(ag, other, Phase.REACT, now)
+        else:
+            self.enter(ag, other, Phase.REACH, now)
 
     def enter(self, ag: ArmMotion, other: ArmMotion, phase: Phase, now: float) -> None:
         ag.phase = phase
         ag.clock = 0.0
         ag.traj = None
         if phase.moving:
+            if ag.timing is not None and ag.timing.speed_cv > 0:
+                ag.speed = ag.base_speed * ag.timing.speed_factor(self.rng)
             self.motion.plan_phase(ag, other, now)
 
     def advance(self, ag: ArmMotion, other: ArmMotion, dt: float, now: float) -> str | None:
@@ -176,7 +201,11 @@ class PhaseMachine:
         if ag.phase.dwelling:
             ag.clock += dt
             c = self.config
-            dwell = c.grasp_dwell_s if ag.phase is Phase.GRASP else c.release_dwell_s
+            dwell = {
+                Phase.REACT: ag.react_s,
+                Phase.GRASP: c.grasp_dwell_s,
+                Phase.RELEASE: c.release_dwell_s,
+            }[ag.phase]
             if ag.clock >= dwell - 1e-9:
                 return self._phase_done(ag, other, now)
             return None
@@ -192,7 +221,9 @@ class PhaseMachine:
         return None
 
     def _phase_done(self, ag: ArmMotion, other: ArmMotion, now: float) -> str | None:
-        if ag.phase is Phase.REACH:
+        if ag.phase is Phase.REACT:
+            self.enter(ag, other, Phase.REACH, now)
+        elif ag.phase is Phase.REACH:
             ag.held_block = ag.action.block
             self.enter(ag, other, Phase.GRASP, now)
         elif ag.phase is Phase.GRASP:

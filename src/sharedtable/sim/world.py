@@ -31,9 +31,10 @@ from sharedtable.geometry import arm_clearance
 from sharedtable.kernel.episode import Episode, run_episode
 from sharedtable.kernel.turn import TurnOutcome, resolve_turn, surviving
 from sharedtable.layout import Layout
+from sharedtable.policies.human import HumanTiming
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.human_motion import HUMAN_MOTIONS
-from sharedtable.sim.motion import ArmMotion, MotionPlanner, Phase, PhaseMachine
+from sharedtable.sim.motion import ArmMotion, MotionPlanner, PhaseMachine
 from sharedtable.sim.planning import make_planner
 from sharedtable.sim.safety import SafetyMonitor
 from sharedtable.sim.steplog import StepLog
@@ -46,8 +47,10 @@ class World:
         layout: the board, its geometry and conflict parameters.
         config: simulator parameters (defaults if None).
         planner: a registered planner name (``exact``, ``ompl-rrtstar``, ``ompl-rrtconnect``).
-        seed: seeds the planners (OMPL) through a ``numpy`` generator.
+        seed: seeds the planners (OMPL) and the human's timing through ``numpy`` generators.
         log_steps: keep a per-step log (joint angles, held blocks, events) for rendering.
+        human_timing: the simulated human's motion variability (None: none), usually the
+            human policy's ``timing``.
     """
 
     name = "sim"
@@ -60,8 +63,10 @@ class World:
         planner: str = "exact",
         seed: int = 0,
         log_steps: bool = False,
+        human_timing: HumanTiming | None = None,
     ) -> None:
         self.layout = layout
+        self.human_timing = human_timing
         self.config = config or SimConfig()
         self.planner_name = planner
         self.planner = make_planner(planner, self.config)
@@ -77,14 +82,17 @@ class World:
         if seed is not None:
             self.seed = seed
         g, c = self.geometry, self.config
-        rng = np.random.default_rng(np.random.SeedSequence(self.seed).spawn(2)[1])
+        # The seed's streams: [0] the policies (simulate_episode), [1] the planners, [2] the
+        # human's timing (drawn from only when the timing is not deterministic).
+        streams = np.random.SeedSequence(self.seed).spawn(3)
+        rng = np.random.default_rng(streams[1])
         self.state = self.layout.state
         self.time_s = 0.0
         self.turns = 0
         self.failed = False
         self.monitor = SafetyMonitor(c.stop_distance_m, c.resume_distance_m)
         self.motion = MotionPlanner(g, c, self.planner, rng)
-        self.phases = PhaseMachine(self.motion, c)
+        self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]))
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()
         self.agents = {
@@ -94,6 +102,7 @@ class World:
                 c.robot_joint_speed_rad_s if o is Owner.ROBOT else c.human_joint_speed_rad_s,
                 tuple(map(float, g.rest_configuration(o))),
                 tuple(map(float, g.rest_configuration(o))),
+                timing=self.human_timing if o is Owner.HUMAN else None,
             )
             for o in Owner
         }
@@ -124,8 +133,7 @@ class World:
         rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
         self.human_motion.start_turn()
         for ag, other, act in ((rob, hum, ra), (hum, rob, ha)):
-            ag.start(act)
-            self.phases.enter(ag, other, Phase.REACH if not act.is_idle else Phase.RETRACT, t_start)
+            self.phases.begin(ag, other, act, t_start)
         release_t = {Owner.ROBOT: None, Owner.HUMAN: None}  # [s] end of the releasing step
         dt = c.control_step_s
         while not (rob.released and hum.released):
@@ -177,21 +185,29 @@ def simulate_episode(
     seed: int = 0,
     config: SimConfig | None = None,
     log_steps: bool = False,
+    robot_options: dict | None = None,
+    human_options: dict | None = None,
 ) -> tuple[World, Episode]:
-    """One seeded episode of registered policies (by name): the world after it and the episode.
+    """One seeded episode of registered policies (by name, with options): the world after it
+    and the episode.
 
-    The policies draw from ``numpy.random.default_rng(seed)``; the planners from the world's
-    own stream of the same seed. This is the one entry point of ``simulate``, ``render`` and the
-    experiment runner, so a seed means the same episode everywhere.
+    The policies draw from ``numpy.random.default_rng(seed)``; the planners and the human's
+    timing from the world's own streams of the same seed. This is the one entry point of
+    ``simulate``, ``render`` and the experiment runner, so a seed means the same episode
+    everywhere.
     """
     from sharedtable.policies import make_human_policy, make_robot_policy
 
     model = ConflictModel.for_layout(layout)
-    world = World(layout, config, planner=planner, seed=seed, log_steps=log_steps)
-    episode = run_episode(
-        world,
-        make_robot_policy(robot, model),
-        make_human_policy(human, model),
-        np.random.default_rng(seed),
+    robot_policy = make_robot_policy(robot, model, robot_options)
+    human_policy = make_human_policy(human, model, human_options)
+    world = World(
+        layout,
+        config,
+        planner=planner,
+        seed=seed,
+        log_steps=log_steps,
+        human_timing=human_policy.timing,
     )
+    episode = run_episode(world, robot_policy, human_policy, np.random.default_rng(seed))
     return world, episode

@@ -1,0 +1,5 @@
+"""``python -m sharedtable.cli``: the same as the ``sharedtable`` command."""
+
+from sharedtable.cli import main
+
+main()

@@ -1,0 +1,44 @@
+"""What determines a result: a fingerprint of the code and of the data that a run depends on.
+
+A run of an experiment is identified by a hash of everything that determines its outcome (the
+layout's content, the policies and their options, the human model, the planner, every simulator
+parameter, the seed, the package version and :func:`code_fingerprint`), so a results file is
+never resumed with rows that a changed layout, parameter or piece of code would not reproduce.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from importlib import resources
+from typing import Any
+
+from sharedtable import __version__
+
+# The parts of the package whose code decides a simulated run's outcome.
+RESULT_CODE = ("", "kernel", "policies", "sim", "sim/planning")
+
+
+@functools.cache
+def code_fingerprint() -> str:
+    """SHA-256 (16 hex digits) of the source of the modules that decide a run's outcome."""
+    root = resources.files("sharedtable")
+    h = hashlib.sha256()
+    for sub in RESULT_CODE:
+        folder = root.joinpath(sub) if sub else root
+        for f in sorted((p for p in folder.iterdir() if p.name.endswith(".py")), key=str):
+            h.update(f"{sub}/{f.name}\0".encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def digest(obj: Any, n: int = 16) -> str:
+    """A stable hash (``n`` hex digits) of a JSON-serialisable object."""
+    blob = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str).encode()
+    return hashlib.sha256(blob).hexdigest()[:n]
+
+
+def version_stamp() -> dict[str, str]:
+    """The package version and code fingerprint, as stored with every result."""
+    return {"version": __version__, "code": code_fingerprint()}
