@@ -298,8 +298,8 @@ def test_summary_statistics_and_effects():
     assert t["rank_biserial"] == pytest.approx(-1.0)
     assert t["ci95"][0] <= t["diff_mean"] <= t["ci95"][1]
     claims = {e["claim"]: e["holds"] for e in s["effects"]}
-    assert claims["larger supportive effect on hard: task time"] is True
-    assert claims["larger supportive effect on hard: safety stops"] is True
+    assert claims["larger supportive effect on hard: task time (easy/hard)"] is True
+    assert claims["larger supportive effect on hard: safety stops (easy/hard)"] is True
     assert all(claims.values())
 
 
@@ -350,8 +350,8 @@ def test_effects_detect_a_violation():
     claims = {e["claim"]: e["holds"] for e in summarize(_fake(rows))["effects"]}
     assert claims["supportive fewer stops (easy)"] is False
     assert claims["supportive slower (easy)"] is False
-    assert claims["task-oriented stops hard > easy"] is False
-    assert claims["supportive stops on hard < 50% of task-oriented"] is False
+    assert claims["task-oriented stops hard > easy (easy/hard)"] is False
+    assert claims["supportive stops on hard < 50% of task-oriented (easy/hard)"] is False
 
 
 def test_reproduce_cli_json(tmp_path, capsys):

@@ -63,7 +63,9 @@ def test_metrics_match_the_step_log(name, robot, seed):
 
 def test_robot_time_is_its_own_last_release_not_the_turn_end():
     """The example of issue 11: easy, task-oriented, seed 3 (the robot finishes first)."""
-    world, episode = simulate_episode(load_layout("easy"), "task-oriented", seed=3, log_steps=True)
+    world, episode = simulate_episode(
+        load_layout("easy"), "task-oriented", "closest", seed=3, log_steps=True
+    )
     m = episode.metrics
     last_turn_end = episode.turns[-1].end_s
     assert m.robot_time_s < m.human_time_s == pytest.approx(last_turn_end)

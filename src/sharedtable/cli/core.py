@@ -60,7 +60,7 @@ def plan(layout: LayoutArg, as_json: JsonOpt = False) -> None:
 def play(
     layout: LayoutArg,
     robot: RobotOpt = "supportive",
-    human: HumanOpt = "closest",
+    human: HumanOpt = "stochastic",
     seed: SeedOpt = 0,
     max_turns: Annotated[
         int, typer.Option(min=1, max=100_000, metavar="N", help="turn limit")

@@ -25,7 +25,7 @@ from sharedtable.cli.options import (
 def simulate(
     layout: LayoutArg,
     robot: RobotOpt = "supportive",
-    human: HumanOpt = "closest",
+    human: HumanOpt = "stochastic",
     planner: PlannerOpt = "exact",
     seed: SeedOpt = 0,
     config: ConfigOpt = None,

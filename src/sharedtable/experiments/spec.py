@@ -9,6 +9,12 @@ defined in the file: a name for a registered policy with options, e.g.::
     policy = "supportive"
     options = { target = "closest" }
 
+A file may also name *settings*, sets of simulator parameters on top of ``[sim]``; every
+condition then runs under each setting (the sensitivity experiment)::
+
+    [settings.robot-slow]
+    robot_joint_speed_rad_s = 1.8
+
 Values given on the command line win over the file's, which win over the defaults; the summary
 says which source each came from (:attr:`Experiment.sources`).
 """
@@ -65,6 +71,7 @@ class ExperimentFile(BaseModel):
     humans: list[str] = Field(["stochastic"], min_length=1)
     variants: dict[str, Variant] = Field(default_factory=dict)
     sim: dict[str, Any] = Field(default_factory=dict)
+    settings: dict[str, dict[str, Any]] = Field(default_factory=dict)
     paper: list[PaperValue] = Field(default_factory=list)
     tuning_set: str | None = Field(
         None, description="the random layouts the parameters were tuned on (never reported)"
@@ -124,6 +131,7 @@ class Condition:
     human_agent: Agent
     planner: str
     config: SimConfig
+    setting: str = ""  # the name of the experiment's setting ("" without settings)
 
     @property
     def robot(self) -> str:
@@ -183,6 +191,7 @@ class Run:
             "human_policy": c.human_agent.policy,
             "human_options": _json(c.human_agent.options),
             "planner": c.planner,
+            "setting": c.setting,
             "config_hash": c.config_hash,
             "seed": self.seed,
             "version": stamp["version"],
@@ -242,13 +251,23 @@ class Experiment:
         self.planner: str = PLANNERS.check(chosen["planner"])
         self.first_seed: int = int(chosen["first_seed"])
         self.config = make_config(spec.sim | (sim or {}), source=f"{source} [sim]")
+        self.settings: dict[str, SimConfig] = {
+            name: make_config(spec.sim | values | (sim or {}), source=f"{source} [settings.{name}]")
+            for name, values in spec.settings.items()
+        } or {"": self.config}
         self.layout_specs = list(layouts) if layouts else list(spec.layouts)
         self.sources["layouts"] = "command line" if layouts else source
         names: list[str] = []
         for s in self.layout_specs:
             names += random_layout.expand(s)
         self.layouts = list(dict.fromkeys(names))
-        total = len(self.layouts) * len(spec.robots) * len(spec.humans) * self.n_runs
+        total = (
+            len(self.layouts)
+            * len(spec.robots)
+            * len(spec.humans)
+            * len(self.settings)
+            * self.n_runs
+        )
         if total > MAX_RUNS:
             raise SharedTableError(
                 f"{source}: {total:,} runs ({len(self.layouts)} layouts x {len(spec.robots)} "
@@ -276,7 +295,8 @@ class Experiment:
     def conditions(self) -> list[Condition]:
         s = self.spec
         return [
-            Condition(lay, self.agent(rob), self.agent(hum), self.planner, self.config)
+            Condition(lay, self.agent(rob), self.agent(hum), self.planner, cfg, setting)
+            for setting, cfg in self.settings.items()
             for lay in self.layouts
             for rob in s.robots
             for hum in s.humans

@@ -45,8 +45,10 @@ def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int
     """The summary dict (the content of ``summary.json``; see the module docstring)."""
     paper = paper or {}
     df = df.assign(scenario=[scenario_of(x) for x in df["layout"]])
+    if "setting" not in df.columns:
+        df = df.assign(setting="")
     failed = df[df["failed"].astype(bool)]
-    n_failed = failed.groupby(["scenario", "robot", "human"]).size().to_dict()
+    n_failed = failed.groupby(["setting", "scenario", "robot", "human"]).size().to_dict()
     df = df[~df["failed"].astype(bool)].reset_index(drop=True)
     out: dict = {
         "meta": dict(meta or {}) | {"std": "sample (ddof=1)", "failed_excluded": len(failed)},
@@ -55,10 +57,22 @@ def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int
         "effects": [],
     }
     humans = list(dict.fromkeys(df["human"]))
-    for (scen, rob, hum), sub in df.groupby(["scenario", "robot", "human"], sort=False):
-        key = f"{scen}/{rob}" if len(humans) == 1 else f"{scen}/{rob}/{hum}"
+    settings = list(dict.fromkeys(df["setting"]))
+    groups = df.groupby(["setting", "scenario", "robot", "human"], sort=False)
+    for (setting, scen, rob, hum), sub in groups:
+        key = "/".join(
+            ([setting] if len(settings) > 1 else [])
+            + [scen, rob]
+            + ([hum] if len(humans) > 1 else [])
+        )
         unit = "layout" if scen.startswith("random:") else "run"
-        entry: dict = {"scenario": scen, "robot": rob, "human": hum, "unit": unit}
+        entry: dict = {
+            "setting": setting,
+            "scenario": scen,
+            "robot": rob,
+            "human": hum,
+            "unit": unit,
+        }
         for m in METRICS:
             vals = _unit_values(sub, m, unit)
             entry[m] = {
@@ -68,15 +82,15 @@ def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int
             }
         entry["n"] = int(sub["layout"].nunique() if unit == "layout" else len(sub))
         entry["runs"] = int(len(sub))
-        entry["failed"] = int(n_failed.get((scen, rob, hum), 0))
-        ref = paper.get((scen, rob))
-        if ref is not None and len(humans) >= 1:
+        entry["failed"] = int(n_failed.get((setting, scen, rob, hum), 0))
+        ref = paper.get((paper_scenario(scen), rob))
+        if ref is not None:
             entry["paper"] = {
                 m: {"mean": getattr(ref, m)[0], "std": getattr(ref, m)[1]} for m in METRICS
             }
         out["conditions"][key] = entry
     rng = np.random.default_rng(seed)
-    for (scen, hum), sub in df.groupby(["scenario", "human"], sort=False):
+    for (setting, scen, hum), sub in df.groupby(["setting", "scenario", "human"], sort=False):
         robots = list(dict.fromkeys(sub["robot"]))
         if BASELINE not in robots:
             continue
@@ -92,7 +106,8 @@ def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int
                     else _run_test(base[m].to_numpy(float), other[m].to_numpy(float), rng)
                 )
                 out["tests"].append(
-                    {"scenario": scen, "human": hum, "robot": rob, "metric": m} | test
+                    {"setting": setting, "scenario": scen, "human": hum, "robot": rob, "metric": m}
+                    | test
                 )
     out["effects"] = paper_effects(out["tests"], df)
     return out
@@ -175,79 +190,39 @@ def _paired_layout_test(base, other, metric: str, rng) -> dict:
     }
 
 
+def paper_scenario(scenario: str) -> str:
+    """The paper's scenario a layout stands for: ``easy``/``hard`` and their versions
+    (``easy-v0``) are the paper's easy/hard; others are not the paper's."""
+    base = scenario.split("-")[0]
+    return base if base in ("easy", "hard") else scenario
+
+
 def paper_effects(tests: list[dict], df) -> list[dict]:
     """Every effect of the paper's Sec. V text (and Table I), checked: ``holds`` is True/False.
 
     Directions are read from the means (for layout sets, the mean per-layout difference); the
-    matching test and its p-value are in ``tests``. Checked per human model, for the
-    ``supportive`` robot (the paper's supportive robot; other variants are in ``tests``).
+    matching test and its p-value are in ``tests``. Checked per setting and human model, for
+    the ``supportive`` robot (the paper's supportive robot; other variants are in ``tests``);
+    the easy/hard claims for each pair of versions (``easy``/``hard``, ``easy-v0``/``hard-v0``).
     """
     eff = []
-    by = {(t["scenario"], t["human"], t["robot"], t["metric"]): t for t in tests}
-    for scen, hum, rob, m in list(by):
+    by = {(t["setting"], t["scenario"], t["human"], t["robot"], t["metric"]): t for t in tests}
+    for setting, scen, hum, rob, m in list(by):
         if rob != "supportive":
             continue
-        t = by[(scen, hum, rob, m)]
+        t = by[(setting, scen, hum, rob, m)]
         if m == "task_time_s":
             claim, holds = f"supportive slower ({scen})", t["diff_mean"] > 0
         else:
             claim, holds = f"supportive fewer stops ({scen})", t["diff_mean"] < 0
-        eff.append(_effect(claim, "Sec. V", holds, t, hum))
-    humans = list(dict.fromkeys(t["human"] for t in tests))
-    for hum in humans:
-        e = {m: by.get(("easy", hum, "supportive", m)) for m in METRICS}
-        h = {m: by.get(("hard", hum, "supportive", m)) for m in METRICS}
-        if all(e.values()) and all(h.values()):
-            eff.append(
-                _effect(
-                    "larger supportive effect on hard: task time",
-                    "Sec. V",
-                    h["task_time_s"]["diff_mean"] > e["task_time_s"]["diff_mean"],
-                    {"easy": e["task_time_s"]["diff_mean"], "hard": h["task_time_s"]["diff_mean"]},
-                    hum,
-                )
-            )
-            eff.append(
-                _effect(
-                    "larger supportive effect on hard: safety stops",
-                    "Sec. V",
-                    -h["safety_stops"]["diff_mean"] > -e["safety_stops"]["diff_mean"],
-                    {
-                        "easy": e["safety_stops"]["diff_mean"],
-                        "hard": h["safety_stops"]["diff_mean"],
-                    },
-                    hum,
-                )
-            )
-        sub = df[df["human"] == hum]
-        mean = {
-            (lay, rob): g["safety_stops"].mean()
-            for (lay, rob), g in sub.groupby(["layout", "robot"])
-        }
-        if all(k in mean for k in (("hard", BASELINE), ("hard", "supportive"))):
-            s_to, s_s = mean[("hard", BASELINE)], mean[("hard", "supportive")]
-            eff.append(
-                _effect(
-                    "supportive stops on hard < 50% of task-oriented",
-                    "Sec. V",
-                    bool(s_s < 0.5 * s_to),
-                    {"supportive": float(s_s), "task-oriented": float(s_to)},
-                    hum,
-                )
-            )
-        if all(k in mean for k in (("easy", BASELINE), ("hard", BASELINE))):
-            eff.append(
-                _effect(
-                    "task-oriented stops hard > easy",
-                    "Table I",
-                    bool(mean[("hard", BASELINE)] > mean[("easy", BASELINE)]),
-                    {
-                        "easy": float(mean[("easy", BASELINE)]),
-                        "hard": float(mean[("hard", BASELINE)]),
-                    },
-                    hum,
-                )
-            )
+        eff.append(_effect(claim, "Sec. V", holds, t, hum, setting))
+    for setting, hum in dict.fromkeys((t["setting"], t["human"]) for t in tests):
+        sub = df[(df["human"] == hum) & (df["setting"] == setting)]
+        for easy in dict.fromkeys(sub["scenario"]):
+            hard = easy.replace("easy", "hard", 1)
+            if not easy.startswith("easy") or hard not in set(sub["scenario"]):
+                continue
+            eff += _easy_hard_effects(by, sub, setting, hum, easy, hard)
         sup = sub[sub["robot"] == "supportive"]
         if len(sup):
             frac = float(np.mean(sup["robot_time_s"] > sup["human_time_s"]))
@@ -258,17 +233,76 @@ def paper_effects(tests: list[dict], df) -> list[dict]:
                     frac == 1.0,
                     {"fraction_of_runs": frac},
                     hum,
+                    setting,
                 )
             )
     return eff
 
 
-def _effect(claim: str, source: str, holds, detail, human: str) -> dict:
+def _easy_hard_effects(by, sub, setting, hum, easy: str, hard: str) -> list[dict]:
+    out = []
+    pair = f" ({easy}/{hard})"
+    e = {m: by.get((setting, easy, hum, "supportive", m)) for m in METRICS}
+    h = {m: by.get((setting, hard, hum, "supportive", m)) for m in METRICS}
+    if all(e.values()) and all(h.values()):
+        et, ht = e["task_time_s"]["diff_mean"], h["task_time_s"]["diff_mean"]
+        es, hs = e["safety_stops"]["diff_mean"], h["safety_stops"]["diff_mean"]
+        out.append(
+            _effect(
+                "larger supportive effect on hard: task time" + pair,
+                "Sec. V",
+                ht > et,
+                {"easy": et, "hard": ht},
+                hum,
+                setting,
+            )
+        )
+        out.append(
+            _effect(
+                "larger supportive effect on hard: safety stops" + pair,
+                "Sec. V",
+                -hs > -es,
+                {"easy": es, "hard": hs},
+                hum,
+                setting,
+            )
+        )
+    mean = {
+        (lay, rob): g["safety_stops"].mean() for (lay, rob), g in sub.groupby(["scenario", "robot"])
+    }
+    if all(k in mean for k in ((hard, BASELINE), (hard, "supportive"))):
+        s_to, s_s = mean[(hard, BASELINE)], mean[(hard, "supportive")]
+        out.append(
+            _effect(
+                "supportive stops on hard < 50% of task-oriented" + pair,
+                "Sec. V",
+                bool(s_s < 0.5 * s_to),
+                {"supportive": float(s_s), "task-oriented": float(s_to)},
+                hum,
+                setting,
+            )
+        )
+    if all(k in mean for k in ((easy, BASELINE), (hard, BASELINE))):
+        out.append(
+            _effect(
+                "task-oriented stops hard > easy" + pair,
+                "Table I",
+                bool(mean[(hard, BASELINE)] > mean[(easy, BASELINE)]),
+                {"easy": float(mean[(easy, BASELINE)]), "hard": float(mean[(hard, BASELINE)])},
+                hum,
+                setting,
+            )
+        )
+    return out
+
+
+def _effect(claim: str, source: str, holds, detail, human: str, setting: str = "") -> dict:
     if isinstance(detail, dict) and "diff_mean" in detail:
         detail = {k: detail[k] for k in ("diff_mean", "ci95", "p", "unit") if k in detail}
     return {
         "claim": claim,
         "source": source,
+        "setting": setting,
         "human": human,
         "holds": bool(holds),
         "detail": detail,
@@ -282,9 +316,11 @@ def _fmt(v, digits: int = 2) -> str:
 def markdown(summary: dict) -> str:
     """The summary as markdown: Table I beside the paper, the tests, the paper's effects."""
     conds = summary["conditions"]
+    with_setting = len({c["setting"] for c in conds.values()}) > 1
     lines = [
-        "| Scenario | Robot | Human | Task time (s) | Paper | Safety stops | Paper | n (unit) |",
-        "|---|---|---|---|---|---|---|---|",
+        ("| Setting " if with_setting else "")
+        + "| Scenario | Robot | Human | Task time (s) | Paper | Safety stops | Paper | n (unit) |",
+        ("|---" if with_setting else "") + "|---|---|---|---|---|---|---|---|",
     ]
     for c in conds.values():
         p = c.get("paper", {})
@@ -296,7 +332,8 @@ def markdown(summary: dict) -> str:
             return s + " (deterministic)" if src is c and src[m]["deterministic"] else s
 
         lines.append(
-            f"| {c['scenario']} | {c['robot']} | {c['human']} | {fmt('task_time_s', c)} | "
+            (f"| {c['setting']} " if with_setting else "")
+            + f"| {c['scenario']} | {c['robot']} | {c['human']} | {fmt('task_time_s', c)} | "
             f"{fmt('task_time_s', p)} | {fmt('safety_stops', c)} | {fmt('safety_stops', p)} | "
             f"{c['n']} ({c['unit']}s) |"
         )
@@ -305,9 +342,10 @@ def markdown(summary: dict) -> str:
             "",
             "Supportive variant - task-oriented:",
             "",
-            "| Scenario | Human | Robot | Metric | Difference (mean) | 95% CI | Test | p | "
+            ("| Setting " if with_setting else "")
+            + "| Scenario | Human | Robot | Metric | Difference (mean) | 95% CI | Test | p | "
             "Layouts lower |",
-            "|---|---|---|---|---|---|---|---|---|",
+            ("|---" if with_setting else "") + "|---|---|---|---|---|---|---|---|---|",
         ]
         for t in summary["tests"]:
             lo, hi = t["ci95"]
@@ -315,7 +353,8 @@ def markdown(summary: dict) -> str:
             p = "-" if t.get("p") is None else f"{t['p']:.3g}"
             frac = t.get("fraction_lower")
             lines.append(
-                f"| {t['scenario']} | {t['human']} | {t['robot']} | {t['metric']} | "
+                (f"| {t['setting']} " if with_setting else "")
+                + f"| {t['scenario']} | {t['human']} | {t['robot']} | {t['metric']} | "
                 f"{t['diff_mean']:+.2f} | {ci} | {t['test']} | {p} | "
                 f"{'-' if frac is None else f'{100 * frac:.0f}%'} |"
             )
@@ -323,9 +362,10 @@ def markdown(summary: dict) -> str:
         held = sum(e["holds"] for e in summary["effects"])
         lines += ["", f"The paper's effects ({held} of {len(summary['effects'])} hold):", ""]
         for e in summary["effects"]:
+            where = f"; setting {e['setting']}" if e["setting"] else ""
             lines.append(
                 f"- {'holds' if e['holds'] else 'DOES NOT HOLD'}: {e['claim']} "
-                f"[{e['source']}; human {e['human']}]"
+                f"[{e['source']}; human {e['human']}{where}]"
             )
     m = summary.get("meta", {})
     lines += [

@@ -9,7 +9,9 @@ blocked by the robot is a model, chosen by name (``SimConfig.human_motion``):
     it is around the robot's current pose; if that fails, it backs off towards its rest pose,
     and once farther than the resume distance it retries its goal every ``replan_wait_s``
     (no deadlock: at rest it is farther than the resume distance from the robot anywhere on
-    the table).
+    the table). When no path home exists around the robot, it steps away from the robot along
+    the gradient of their clearance (:func:`escape_path`) until it is clear by the resume
+    distance, instead of standing still (a stopped robot would wait for it forever).
 """
 
 from __future__ import annotations
@@ -79,8 +81,19 @@ class BackOffHuman:
         checker = ArmObstacleChecker(hum.arm, rob.arm, np.array(rob.q), 0.0).relaxed_for(
             np.array(hum.q)
         )
-        res = self.motion.first_path(hum.q, self.motion.rest_goals(hum), checker)
-        path = res.path if res is not None and res.ok else np.array([hum.q, hum.q])
+        # A retreat ends where the robot may resume: rest poses not clear of the robot by the
+        # resume distance are no use (the robot would stay stopped by a resting human).
+        clear = self.config.resume_distance_m
+        goals = [
+            g
+            for g in self.motion.rest_goals(hum)
+            if arm_clearance(rob.arm, rob.q, hum.arm, g) > clear
+        ]
+        res = self.motion.first_path(hum.q, goals, checker)
+        if res is not None and res.ok:
+            path = res.path
+        else:  # no way home around the robot: step away from it instead of standing still
+            path = escape_path(hum, rob, self.config.resume_distance_m)
         self.backoff = Trajectory(path, hum.speed)
         self.backoff_floor = checker.margin  # the path keeps at least this clearance
         self.backoff_clock = 0.0
@@ -94,12 +107,17 @@ class BackOffHuman:
                 return
             self._start_back_off(hum, rob, now)
             return
+        finished = self.backoff_clock >= self.backoff.duration - 1e-9
         nxt = self.backoff.at(self.backoff_clock + dt)
         after = arm_clearance(rob.arm, rob.q, hum.arm, nxt)
-        if after > 0.0 and (after >= self.backoff_floor - 1e-6 or self._may_step(hum, rob, nxt)):
+        if (
+            not finished
+            and after > 0.0
+            and (after >= self.backoff_floor - 1e-6 or self._may_step(hum, rob, nxt))
+        ):
             self.backoff_clock += dt
             hum.q = nxt
-        elif now >= hum.retry_at:  # stuck on the retreat path: plan a new one from here
+        elif now >= hum.retry_at:  # stuck on, or at the end of, the retreat path: plan anew
             self._start_back_off(hum, rob, now)
 
     def _may_step(self, hum: ArmMotion, rob: ArmMotion, nxt) -> bool:
@@ -109,3 +127,41 @@ class BackOffHuman:
         if after > self.config.contact_margin_m:
             return True
         return after > 0.0 and after >= arm_clearance(rob.arm, rob.q, hum.arm, hum.q) - 1e-4
+
+
+ESCAPE_STEP_RAD = 0.05  # [rad] joint-space length of one escape step
+ESCAPE_STEPS = 40
+
+
+def escape_path(hum: ArmMotion, rob: ArmMotion, clear_m: float) -> np.ndarray:
+    """A joint path (k, 2) [rad] from the human's configuration that increases its clearance
+    from the (frozen) robot monotonically, by steps of :data:`ESCAPE_STEP_RAD` along the
+    numerical gradient of the clearance, within the joint limits, until the clearance exceeds
+    ``clear_m`` [m] (or no step helps). Deterministic."""
+    lim = hum.arm.limits
+    q = np.array(hum.q, dtype=float)
+    path = [q.copy()]
+    here = arm_clearance(rob.arm, rob.q, hum.arm, q)
+    h = 1e-4
+    for _ in range(ESCAPE_STEPS):
+        if here > clear_m:
+            break
+        grad = np.array(
+            [
+                arm_clearance(rob.arm, rob.q, hum.arm, q + e)
+                - arm_clearance(rob.arm, rob.q, hum.arm, q - e)
+                for e in (np.array([h, 0.0]), np.array([0.0, h]))
+            ]
+        )
+        norm = float(np.hypot(*grad))
+        if norm == 0.0:
+            break
+        nxt = np.clip(q + ESCAPE_STEP_RAD * grad / norm, lim[:, 0], lim[:, 1])
+        there = arm_clearance(rob.arm, rob.q, hum.arm, nxt)
+        if there <= here:
+            break
+        q, here = nxt, there
+        path.append(q.copy())
+    if len(path) == 1:
+        path.append(q.copy())
+    return np.array(path)

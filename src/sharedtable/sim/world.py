@@ -180,7 +180,7 @@ class World:
 def simulate_episode(
     layout: Layout,
     robot: str,
-    human: str = "closest",
+    human: str = "stochastic",
     planner: str = "exact",
     seed: int = 0,
     config: SimConfig | None = None,
