@@ -3,9 +3,11 @@
 The glove mask of the top view is cleaned, blobs smaller than ``min_glove_area_m2`` are
 dropped, and the outline points of the remaining blobs are taken to table coordinates (the
 minimum distance from a region to a convex capsule is attained on the region's boundary).
-The clearance is the surface distance to the robot's link capsules (``ArmGeometry``, at the
-robot's current joint angles): point-to-segment distance minus the link radius [m]. It is
-what :class:`sharedtable.sim.safety.SafetyMonitor` consumes, as in the simulator.
+The clearance is the surface distance to the robot's link capsules: point-to-segment distance
+minus the capsule radius [m]. The capsules are the planar 2-link arm's (``ArmGeometry`` at the
+robot's joint angles) or any robot's capsules projected to the table plane
+(:data:`RobotCapsules`, e.g. a UR5's from :mod:`sharedtable.robots`). It is what
+:class:`sharedtable.sim.safety.SafetyMonitor` consumes, as in the simulator.
 
 Caveat: the homography maps the table *plane*; a glove held above the table is projected
 with parallax (about height x offset from the camera axis / camera height).
@@ -23,6 +25,9 @@ from sharedtable.board import Owner
 from sharedtable.geometry import TableGeometry, segment_distance
 from sharedtable.perception.colors import color_mask
 from sharedtable.perception.detection import DetectorConfig, TopView, clean_mask
+
+# A robot's arm on the table plane: segments (K, 2, 2) [m] (start, end; x, y) and radii (K,) [m].
+RobotCapsules = tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -53,28 +58,33 @@ def glove_points(hsv: np.ndarray, view: TopView, config: DetectorConfig) -> np.n
     return view.to_table(np.vstack(keep))
 
 
-def robot_clearance(
-    points: np.ndarray, geometry: TableGeometry, robot_q: np.ndarray
-) -> tuple[float, int]:
-    """Surface distance [m] from table points to the robot's link capsules, and the argmin.
-
-    Returns ``(inf, -1)`` for no points.
-    """
-    if len(points) == 0:
-        return math.inf, -1
+def planar_arm_capsules(geometry: TableGeometry, robot_q: np.ndarray) -> RobotCapsules:
+    """The planar 2-link robot arm's link capsules at ``robot_q`` [rad]."""
     arm = geometry.arm(Owner.ROBOT)
     s, e = arm.segments(np.asarray(robot_q, float))  # (2, 2) each
+    return np.stack([s, e], axis=1), np.full(2, arm.radius)
+
+
+def robot_clearance(points: np.ndarray, capsules: RobotCapsules) -> tuple[float, int]:
+    """Surface distance [m] from table points (N, 2) to the robot's capsules, and the argmin.
+
+    Returns ``(inf, -1)`` for no points (or no capsules).
+    """
+    segs, radii = capsules
+    if len(points) == 0 or len(segs) == 0:
+        return math.inf, -1
     p = points[:, None, :]
-    d = segment_distance(p, p, s[None], e[None]).min(-1)
+    d = segment_distance(p, p, segs[None, :, 0], segs[None, :, 1]) - np.asarray(radii)[None]
+    d = d.min(-1)
     i = int(np.argmin(d))
-    return float(d[i] - arm.radius), i
+    return float(d[i]), i
 
 
 def observe_arm(
-    hsv: np.ndarray, view: TopView, config: DetectorConfig, robot_q: np.ndarray
+    hsv: np.ndarray, view: TopView, config: DetectorConfig, capsules: RobotCapsules
 ) -> ArmObservation:
-    """Glove points and their clearance to the robot at ``robot_q`` [rad]."""
+    """Glove points and their clearance [m] to the robot's capsules."""
     pts = glove_points(hsv, view, config)
-    dist, i = robot_clearance(pts, view.geometry, robot_q)
+    dist, i = robot_clearance(pts, capsules)
     tip = None if i < 0 else (float(pts[i, 0]), float(pts[i, 1]))
     return ArmObservation(pts, dist, tip)

@@ -17,7 +17,12 @@ import numpy as np
 from sharedtable.board import BoardState, Owner
 from sharedtable.errors import SharedTableError
 from sharedtable.geometry import TableGeometry
-from sharedtable.perception.arm import ArmObservation, observe_arm
+from sharedtable.perception.arm import (
+    ArmObservation,
+    RobotCapsules,
+    observe_arm,
+    planar_arm_capsules,
+)
 from sharedtable.perception.calibration import Calibration
 from sharedtable.perception.detection import (
     BlockDetection,
@@ -108,11 +113,25 @@ class PerceptionPipeline:
         hsv = cv2.cvtColor(self.view.warp(frame), cv2.COLOR_BGR2HSV)
         return detect_blocks_in_view(hsv, self.view, self.config), hsv
 
-    def process(self, frame: np.ndarray, robot_q: np.ndarray | None = None) -> FrameObservation:
-        """One frame; ``robot_q`` [rad] is the robot's current configuration (default rest)."""
+    def process(
+        self,
+        frame: np.ndarray,
+        robot_q: np.ndarray | None = None,
+        robot_capsules: RobotCapsules | None = None,
+    ) -> FrameObservation:
+        """One frame.
+
+        Args:
+            frame: BGR image of the calibration's size.
+            robot_q: [rad] the planar robot arm's configuration (default its rest pose).
+            robot_capsules: the robot's capsules on the table plane (segments (K, 2, 2) [m],
+                radii (K,) [m]), e.g. a UR5 backend's; when given, ``robot_q`` is ignored.
+        """
         dets, hsv = self.detect(frame)
-        q = self.geometry.rest_configuration(Owner.ROBOT) if robot_q is None else robot_q
-        arm = observe_arm(hsv, self.view, self.config, np.asarray(q, float))
+        if robot_capsules is None:
+            q = self.geometry.rest_configuration(Owner.ROBOT) if robot_q is None else robot_q
+            robot_capsules = planar_arm_capsules(self.geometry, np.asarray(q, float))
+        arm = observe_arm(hsv, self.view, self.config, robot_capsules)
         blocks = self.tracker.update(dets)
         state = self.monitor.update(arm.distance_m)
         obs = FrameObservation(

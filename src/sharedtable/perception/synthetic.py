@@ -21,6 +21,7 @@ import numpy as np
 
 from sharedtable.board import BoardState, Cell, Owner
 from sharedtable.geometry import TableGeometry, segment_distance
+from sharedtable.perception.arm import RobotCapsules, planar_arm_capsules
 
 IMAGE_SIZE = (640, 480)  # [px] width, height
 BLOCK_BGR = {Owner.ROBOT: (40, 40, 205), Owner.HUMAN: (30, 200, 225)}
@@ -100,14 +101,17 @@ class Scene:
     Attributes:
         blocks: the blocks.
         human_q: [rad] the human arm's joint angles (the glove follows its links), or None.
-        robot_q: [rad] the robot's joint angles, drawn as a grey arm; None = at rest.
+        robot_q: [rad] the planar robot's joint angles, drawn as a grey arm; None = at rest.
         glove_radius: [m] half the thickness of the gloved arm.
+        robot_capsules: another robot's arm on the table plane (segments (K, 2, 2) [m], radii
+            (K,) [m], e.g. a UR5's projected capsules), drawn instead of the planar arm.
     """
 
     blocks: tuple[SceneBlock, ...] = ()
     human_q: tuple[float, float] | None = None
     robot_q: tuple[float, float] | None = None
     glove_radius: float = 0.03
+    robot_capsules: RobotCapsules | None = None
 
 
 @dataclass(frozen=True)
@@ -141,7 +145,7 @@ class GroundTruth:
             (fraction of its image area not hidden by an arm, 0..1).
         glove_segments: (K, 2, 2) [m] the glove's centre polyline as segments.
         glove_radius: [m].
-        robot_q: [rad] robot joint angles used.
+        robot_q: [rad] planar robot joint angles used (None when ``robot_capsules`` were drawn).
         arm_distance_m: [m] surface distance from the glove to the robot's link capsules
             (inf without a glove).
     """
@@ -251,18 +255,22 @@ def random_scene(
     return Scene(tuple(blocks), human_q, robot_q, glove_radius=rng.uniform(0.026, 0.034))
 
 
-def glove_clearance(
-    segments: np.ndarray, radius: float, geometry: TableGeometry, robot_q: np.ndarray
-) -> float:
-    """[m] surface distance between glove capsules (K, 2, 2) and the robot's link capsules."""
-    if len(segments) == 0:
+def glove_clearance(segments: np.ndarray, radius: float, capsules: RobotCapsules) -> float:
+    """[m] surface distance between glove capsules (K, 2, 2) of ``radius`` [m] and the robot's
+    capsules."""
+    robot_segs, radii = capsules
+    if len(segments) == 0 or len(robot_segs) == 0:
         return math.inf
-    arm = geometry.arm(Owner.ROBOT)
-    s, e = arm.segments(np.asarray(robot_q, float))
-    d = segment_distance(
-        segments[:, None, 0, :], segments[:, None, 1, :], s[None, :, :], e[None, :, :]
+    d = (
+        segment_distance(
+            segments[:, None, 0, :],
+            segments[:, None, 1, :],
+            robot_segs[None, :, 0, :],
+            robot_segs[None, :, 1, :],
+        )
+        - np.asarray(radii)[None, :]
     )
-    return float(d.min() - radius - arm.radius)
+    return float(d.min() - radius)
 
 
 def render(
@@ -302,16 +310,22 @@ def render(
         block_polys.append(poly)
         base = np.array(BLOCK_BGR[b.owner], float) * rng.uniform(0.85, 1.1)
         _fill(img, hm, [poly], tuple(int(v) for v in np.clip(base, 0, 255)))
-    # Robot arm (grey).
-    robot_q = (
-        np.asarray(scene.robot_q, float)
-        if scene.robot_q is not None
-        else geometry.rest_configuration(Owner.ROBOT)
-    )
-    rarm = geometry.arm(Owner.ROBOT)
-    rp = rarm.fk(robot_q)
+    # Robot arm (grey): the planar arm at robot_q, or the given capsules.
+    if scene.robot_capsules is not None:
+        robot_q = None
+        capsules = (np.asarray(scene.robot_capsules[0], float), np.asarray(scene.robot_capsules[1]))
+    else:
+        robot_q = (
+            np.asarray(scene.robot_q, float)
+            if scene.robot_q is not None
+            else geometry.rest_configuration(Owner.ROBOT)
+        )
+        capsules = planar_arm_capsules(geometry, robot_q)
     occluder = np.zeros((h, w), np.uint8)
-    robot_polys = [capsule_polygon(rp[i], rp[i + 1], rarm.radius * 0.9) for i in range(2)]
+    robot_polys = [
+        capsule_polygon(seg[0], seg[1], r * 0.9)
+        for seg, r in zip(capsules[0], capsules[1], strict=True)
+    ]
     _fill(img, hm, robot_polys, ROBOT_ARM_BGR)
     _fill(occluder, hm, robot_polys, 255)
     # Glove: shadow first, then the arm.
@@ -383,7 +397,7 @@ def render(
         glove_segments=segs,
         glove_radius=scene.glove_radius if scene.human_q is not None else 0.0,
         robot_q=robot_q,
-        arm_distance_m=glove_clearance(segs, scene.glove_radius, geometry, robot_q),
+        arm_distance_m=glove_clearance(segs, scene.glove_radius, capsules),
     )
     return out, gt
 
