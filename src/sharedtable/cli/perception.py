@@ -1,16 +1,96 @@
 """CLI commands of sharedtable.perception: ``calibrate``, ``perceive``, ``perception-demo``.
 
 cv2 and scipy are imported inside the commands only (``sharedtable --help`` stays light).
+Every output path is checked before any work is done (:func:`check_output_file`,
+:func:`check_output_dir`): an existing file is overwritten only with ``--force``, a missing
+parent folder, a folder where a file is expected (and the reverse) and an unwritable folder
+are one-line errors.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import os
 from pathlib import Path
 
 import typer
 
 from sharedtable.cli import app
+from sharedtable.errors import SharedTableError
+
+# Image formats cv2.imwrite can write (the annotated frame of ``perceive -o``).
+WRITABLE_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm")
+
+
+def check_output_file(
+    path: str | Path, force: bool, suffixes: tuple[str, ...] | None = None, option: str = "--out"
+) -> Path:
+    """The output file ``path``, or a one-line error if it cannot (or must not) be written.
+
+    Refused: a folder at ``path``, an existing file without ``force``, a suffix not in
+    ``suffixes`` (when given), a parent folder that is missing, not a folder, or unwritable.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise SharedTableError(f"{option} {p} is a folder; expected a file")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise SharedTableError(
+            f"{option} {p}: the file name must end in one of {', '.join(suffixes)}"
+        )
+    if p.exists() and not force:
+        raise SharedTableError(f"{p} already exists; use --force to overwrite it")
+    _check_parent(p, option)
+    return p
+
+
+def check_output_dir(
+    path: str | Path, force: bool, names: tuple[str, ...], option: str = "--out"
+) -> Path:
+    """The output folder ``path`` (created if missing), or a one-line error.
+
+    Refused: a file at ``path``, a missing or unwritable parent folder, and any of ``names``
+    already in the folder without ``force``.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise SharedTableError(f"{option} {p} is a file; expected a folder")
+    if p.is_dir():
+        existing = [p / n for n in names if (p / n).exists()]
+        if existing and not force:
+            raise SharedTableError(f"{existing[0]} already exists; use --force to overwrite it")
+        if not os.access(p, os.W_OK):
+            raise SharedTableError(f"{option} {p}: folder is not writable")
+        return p
+    _check_parent(p, option)
+    try:
+        p.mkdir()
+    except OSError as exc:
+        raise SharedTableError(f"cannot create {p}: {exc.strerror}") from None
+    return p
+
+
+def _check_parent(p: Path, option: str) -> None:
+    parent = p.parent
+    if not parent.exists():
+        raise SharedTableError(f"{option} {p}: parent folder {parent} does not exist")
+    if not parent.is_dir():
+        raise SharedTableError(f"{option} {p}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK):
+        raise SharedTableError(f"{option} {p}: folder {parent} is not writable")
+
+
+def check_seed(seed: int) -> int:
+    """A seed for ``numpy.random.default_rng``: a non-negative integer."""
+    if seed < 0:
+        raise SharedTableError(f"--seed must be a non-negative integer, got {seed}")
+    return seed
+
+
+def _positive(value: float | None, option: str) -> float | None:
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise SharedTableError(f"{option} must be a positive finite number, got {value!r}")
+    return value
 
 
 def _geometry(layout: str):
@@ -20,14 +100,14 @@ def _geometry(layout: str):
 
 
 def _offset(text: str | None) -> tuple[float, float] | None:
-    from sharedtable.errors import SharedTableError
-
     if text is None:
         return None
     try:
         x, y = (float(v) for v in text.split(","))
     except ValueError:
         raise SharedTableError(f"bad --offset {text!r}: expected X,Y in metres") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise SharedTableError(f"bad --offset {text!r}: X and Y must be finite")
     return x, y
 
 
@@ -45,14 +125,13 @@ def calibrate(
     force: bool = typer.Option(False, "--force", help="overwrite an existing output file"),
 ) -> None:
     """Compute the image-to-table homography and save it as JSON."""
-    from sharedtable.errors import SharedTableError
     from sharedtable.perception.calibration import calibrate as run_calibration
     from sharedtable.perception.calibration import parse_pattern
     from sharedtable.perception.sources import read_image
 
-    out = Path(out)
-    if out.exists() and not force:
-        raise SharedTableError(f"{out} exists (use --force to overwrite)")
+    out_path = check_output_file(out, force)
+    _positive(square, "--square")
+    _positive(max_error, "--max-error")
     lay = _geometry(layout)
     img = read_image(image)
     calib = run_calibration(
@@ -66,75 +145,112 @@ def calibrate(
         max_error_px=max_error,
     )
     try:
-        calib.save(out)
+        calib.save(out_path)
     except OSError as exc:
-        raise SharedTableError(f"cannot write {out}: {exc.strerror}") from None
+        raise SharedTableError(f"cannot write {out_path}: {exc.strerror}") from None
     w, h = calib.pattern
     typer.echo(
         f"{target} {w}x{h}: {calib.n_points} points, RMS reprojection error "
-        f"{calib.rms_px:.3f} px -> {out}"
+        f"{calib.rms_px:.3f} px -> {out_path}"
     )
 
 
 @app.command()
 def perceive(
-    source: str = typer.Argument(..., help="IMAGE, VIDEO or CAMERA_INDEX"),
+    source: str = typer.Argument(
+        ..., help="IMAGE, VIDEO, FOLDER of images, CAMERA_INDEX, or KIND:TARGET"
+    ),
     calib: str = typer.Option(..., "--calib", help="calibration JSON"),
     layout: str = typer.Option("hard", help="layout name or path (must match the calibration)"),
     as_json: bool = typer.Option(False, "--json", help="one JSON object per frame"),
-    out: str = typer.Option(None, "--out", help="write the annotated (last) frame here"),
+    out: str = typer.Option(None, "-o", "--out", help="write the annotated (last) frame here"),
+    force: bool = typer.Option(False, "--force", help="overwrite an existing --out file"),
     colors: str = typer.Option(None, "--colors", help="JSON file of HSV ranges"),
-    max_frames: int = typer.Option(None, min=1, help="stop after this many frames"),
+    max_frames: int = typer.Option(None, help="stop after this many frames (>= 1)"),
+    fps: float = typer.Option(None, help="[1/s] frame rate to read at (video, device)"),
+    resolution: str = typer.Option(None, help="[px] WIDTHxHEIGHT to resize frames to"),
+    fresh_ids: bool = typer.Option(
+        False, "--fresh-ids", help="number blocks as seen, instead of the layout's ids"
+    ),
 ) -> None:
-    """Observe the board and the glove in each frame (arm distance to the robot at rest)."""
+    """Observe the board and the glove in each frame (arm distance to the robot at rest).
+
+    Block ids are the layout's: the tracker starts from the layout's initial board, so a
+    block of the layout that is not seen is reported at its last known cell, flagged '?'.
+    """
     import cv2
 
-    from sharedtable.errors import SharedTableError
+    from sharedtable.live.cameras import frames, open_camera, parse_resolution
     from sharedtable.perception.calibration import load_calibration
     from sharedtable.perception.colors import ColorConfig
     from sharedtable.perception.detection import DetectorConfig
     from sharedtable.perception.pipeline import PerceptionPipeline, annotate
-    from sharedtable.perception.sources import iter_frames
+    from sharedtable.perception.sources import has_colour
 
+    if max_frames is not None and max_frames < 1:
+        raise SharedTableError(f"--max-frames must be at least 1, got {max_frames}")
+    out_path = None
+    if out is not None:
+        out_path = check_output_file(out, force, WRITABLE_IMAGE_SUFFIXES)
+    size = parse_resolution(resolution) if resolution is not None else None
     lay = _geometry(layout)
     cal = load_calibration(calib, lay.geometry)
     config = DetectorConfig()
     if colors is not None:
         try:
             data = json.loads(Path(colors).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise SharedTableError(f"cannot read colour file {colors}: {exc}") from None
         config = DetectorConfig(colors=ColorConfig.from_dict(data))
-    pipe = PerceptionPipeline(cal, lay.geometry, config)
+    pipe = PerceptionPipeline(cal, lay.geometry, config, initial=None if fresh_ids else lay.state)
     last = None
-    for frame in iter_frames(source, max_frames):
-        obs = pipe.process(frame)
-        last = (frame, obs)
-        if as_json:
-            typer.echo(json.dumps(obs.to_dict()))
-        else:
-            d = obs.arm.distance_m
-            cells = " ".join(
-                f"{b.id}:{b.cell}{'?' if b.occluded else ''}" for b in obs.blocks if b.cell
-            )
-            arm = f"{d:.3f} m" if d != float("inf") else "none"
-            typer.echo(f"frame {obs.index}: {len(obs.blocks)} blocks [{cells}] arm {arm}")
-    if out is not None and last is not None:
-        if not cv2.imwrite(str(out), annotate(last[0], last[1], cal, lay.geometry)):
-            raise SharedTableError(f"cannot write {out}")
+    warned = False
+    with open_camera(source, fps=fps, resolution=size) as cam:
+        for frame in frames(cam, max_frames):
+            if not warned and not has_colour(frame.image):
+                warned = True
+                typer.echo(
+                    f"warning: frame {frame.index} of {source} has no colour (grayscale): "
+                    "blocks and the glove are found by colour, none can be seen",
+                    err=True,
+                )
+            obs = pipe.process(frame.image)
+            last = (frame.image, obs)
+            if as_json:
+                typer.echo(json.dumps(obs.to_dict()))
+            else:
+                d = obs.arm.distance_m
+                cells = " ".join(
+                    f"{b.id}:{b.cell}{'?' if b.occluded else ''}" for b in obs.blocks if b.cell
+                )
+                arm = f"{d:.3f} m" if d != float("inf") else "none"
+                seen = sum(not b.occluded for b in obs.blocks)
+                typer.echo(
+                    f"frame {obs.index}: {len(obs.blocks)} blocks, {seen} seen [{cells}] arm {arm}"
+                )
+    if out_path is not None and last is not None:
+        try:
+            ok = cv2.imwrite(str(out_path), annotate(last[0], last[1], cal, lay.geometry))
+        except cv2.error:
+            ok = False
+        if not ok:
+            raise SharedTableError(f"cannot write {out_path}")
+
+
+DEMO_FILES = ("calib.json", "empty.png", "scene.png", "annotated.png")
 
 
 @app.command("perception-demo")
 def perception_demo(
-    seed: int = typer.Option(0, help="random seed"),
+    seed: int = typer.Option(0, help="random seed (>= 0)"),
     out_dir: str = typer.Option("perception-demo", "-o", "--out", help="output folder"),
     layout: str = typer.Option("hard", help="layout name or path"),
+    force: bool = typer.Option(False, "--force", help="overwrite the files of an earlier demo"),
 ) -> None:
     """Render a synthetic scene, calibrate on it, run the pipeline and save the images."""
     import cv2
     import numpy as np
 
-    from sharedtable.errors import SharedTableError
     from sharedtable.perception.calibration import calibrate as run_calibration
     from sharedtable.perception.pipeline import PerceptionPipeline, annotate
     from sharedtable.perception.synthetic import (
@@ -145,28 +261,29 @@ def perception_demo(
         scene_from_board,
     )
 
-    out_dir = Path(out_dir)
+    check_seed(seed)
     lay = _geometry(layout)
+    folder = check_output_dir(out_dir, force, DEMO_FILES)
     g = lay.geometry
     rng = np.random.default_rng(seed)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise SharedTableError(f"cannot create {out_dir}: {exc.strerror}") from None
     cam = CameraPose.random(rng)
     empty, _ = render_empty(cam, g, rng)
     cal = run_calibration(empty, g)
-    cal.save(out_dir / "calib.json")
     scene = scene_from_board(lay.state, g, rng)
     scene = type(scene)(scene.blocks, random_human_q(rng, g))
     img, gt = render(scene, cam, g, rng)
     obs = PerceptionPipeline(cal, g, initial=lay.state).process(img)
-    cv2.imwrite(str(out_dir / "empty.png"), empty)
-    cv2.imwrite(str(out_dir / "scene.png"), img)
-    cv2.imwrite(str(out_dir / "annotated.png"), annotate(img, obs, cal, g))
+    images = {"empty.png": empty, "scene.png": img, "annotated.png": annotate(img, obs, cal, g)}
+    try:
+        cal.save(folder / "calib.json")
+        for name, image in images.items():
+            if not cv2.imwrite(str(folder / name), image):
+                raise SharedTableError(f"cannot write {folder / name}")
+    except OSError as exc:
+        raise SharedTableError(f"cannot write into {folder}: {exc.strerror}") from None
     truth = {b["id"]: b["cell"] for b in gt.blocks}
     right = sum(truth.get(b.id) == str(b.cell) for b in obs.blocks)
     typer.echo(f"calibration RMS {cal.rms_px:.3f} px; {right}/{len(truth)} blocks in their cell")
     typer.echo(
-        f"arm distance {obs.arm.distance_m:.3f} m (truth {gt.arm_distance_m:.3f} m) -> {out_dir}"
+        f"arm distance {obs.arm.distance_m:.3f} m (truth {gt.arm_distance_m:.3f} m) -> {folder}"
     )

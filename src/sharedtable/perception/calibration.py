@@ -74,8 +74,16 @@ def find_pattern(gray: np.ndarray, pattern: tuple[int, int], target: Target) -> 
     """Detected pattern points (N, 2) [px] in the detector's order, or None.
 
     Chessboards: ``findChessboardCornersSB`` first, then ``findChessboardCorners`` +
-    ``cornerSubPix``. Circle grids: ``findCirclesGrid`` (asymmetric).
+    ``cornerSubPix``. Circle grids: ``findCirclesGrid`` (asymmetric). An OpenCV failure on a
+    degenerate image counts as "not found".
     """
+    try:
+        return _find_pattern(gray, pattern, target)
+    except cv2.error:
+        return None
+
+
+def _find_pattern(gray: np.ndarray, pattern: tuple[int, int], target: Target) -> np.ndarray | None:
     if target == "acircles":
         ok, pts = cv2.findCirclesGrid(gray, pattern, flags=cv2.CALIB_CB_ASYMMETRIC_GRID)
         return pts.reshape(-1, 2).astype(np.float64) if ok else None

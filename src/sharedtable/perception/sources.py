@@ -1,8 +1,19 @@
-"""Frame sources (I/O): an image file, a video file or a camera index -> BGR frames."""
+"""Image input (I/O): read an image file as BGR, with size limits, and tell a colourless image.
+
+Frame *streams* (video files, image folders, devices, the synthetic camera) are the camera
+sources of :mod:`sharedtable.live.cameras`; this module reads single images for them and for
+``calibrate``.
+
+Size limits. An image smaller than :data:`MIN_IMAGE_SIDE_PX` on a side cannot hold a
+calibration pattern or a table; one larger than :data:`MAX_IMAGE_PIXELS` (16 megapixels,
+e.g. 4096 x 4096) is refused: calibration time and memory grow with the pixel count (a
+10000 x 10000 image took 42 s and 5.7 GB), and no overhead camera of this setup needs more.
+For PNG and JPEG files the size is read from the file header, before anything is decoded.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import struct
 from pathlib import Path
 
 import cv2
@@ -11,48 +22,91 @@ import numpy as np
 from sharedtable.errors import SharedTableError
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".pgm", ".ppm"}
+MIN_IMAGE_SIDE_PX = 32  # [px]
+MAX_IMAGE_PIXELS = 4096 * 4096  # [px] width x height
+# A pixel has colour when its channels spread by at least this many grey levels; an image has
+# colour when at least COLOUR_FRACTION of its pixels do (JPEG chroma noise stays below).
+COLOUR_SPREAD = 24
+COLOUR_FRACTION = 0.002
+
+
+def header_size(data: bytes) -> tuple[int, int] | None:
+    """``(width, height)`` [px] from a PNG or JPEG header, or None for other formats."""
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) >= 24 and data[12:16] == b"IHDR":
+        w, h = struct.unpack(">II", data[16:24])
+        return int(w), int(h)
+    if data[:2] != b"\xff\xd8":
+        return None
+    i = 2
+    while i + 9 < len(data):  # JPEG: walk the markers to the first start-of-frame
+        if data[i] != 0xFF:
+            return None
+        marker = data[i + 1]
+        if marker == 0xFF:  # fill byte
+            i += 1
+            continue
+        if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:
+            i += 2
+            continue
+        (length,) = struct.unpack(">H", data[i + 2 : i + 4])
+        if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+            h, w = struct.unpack(">HH", data[i + 5 : i + 9])
+            return int(w), int(h)
+        i += 2 + length
+    return None
+
+
+def check_image_size(width: int, height: int, source: str) -> None:
+    """Refuse an image outside the documented size limits (one-line error)."""
+    if min(width, height) < MIN_IMAGE_SIDE_PX:
+        raise SharedTableError(
+            f"{source} is {width}x{height} px: too small (each side must be at least "
+            f"{MIN_IMAGE_SIDE_PX} px)"
+        )
+    if width * height > MAX_IMAGE_PIXELS:
+        raise SharedTableError(
+            f"{source} is {width}x{height} px ({width * height / 1e6:.1f} megapixels): above the "
+            f"limit of {MAX_IMAGE_PIXELS / 1e6:.1f} megapixels; downscale it first"
+        )
 
 
 def read_image(path: str | Path, color: bool = True) -> np.ndarray:
-    """Read an image file as BGR (or gray with ``color=False``); clear error if unreadable."""
+    """Read an image file as BGR (or gray with ``color=False``); clear error if unreadable.
+
+    Raises:
+        SharedTableError: missing, unreadable, corrupt, or outside the size limits.
+    """
     p = Path(path)
     if not p.is_file():
         raise SharedTableError(f"image not found: {p}")
-    data = np.fromfile(str(p), dtype=np.uint8)
+    try:
+        data = np.fromfile(str(p), dtype=np.uint8)
+    except OSError as exc:
+        raise SharedTableError(f"cannot read image {p}: {exc.strerror}") from None
+    size = header_size(data[:65536].tobytes())
+    if size is not None:
+        check_image_size(*size, str(p))
     img = None
     if data.size:
         flag = cv2.IMREAD_COLOR if color else cv2.IMREAD_GRAYSCALE
-        img = cv2.imdecode(data, flag)
+        try:
+            img = cv2.imdecode(data, flag)
+        except cv2.error:
+            img = None
     if img is None or img.size == 0:
         raise SharedTableError(f"cannot read image {p} (corrupt or unsupported format)")
+    check_image_size(img.shape[1], img.shape[0], str(p))
     return img
 
 
-def iter_frames(source: str, max_frames: int | None = None) -> Iterator[np.ndarray]:
-    """BGR frames from an image path, a video path or a camera index (``"0"``)."""
-    if source.isdigit():
-        cap = cv2.VideoCapture(int(source))
-        if not cap.isOpened():
-            raise SharedTableError(f"cannot open camera {source}")
-    else:
-        p = Path(source)
-        if not p.exists():
-            raise SharedTableError(f"input not found: {p}")
-        if p.suffix.lower() in IMAGE_SUFFIXES:
-            yield read_image(p)
-            return
-        cap = cv2.VideoCapture(str(p))
-        if not cap.isOpened():
-            raise SharedTableError(f"cannot open video {p} (corrupt or unsupported format)")
-    n = 0
-    try:
-        while max_frames is None or n < max_frames:
-            ok, frame = cap.read()
-            if not ok:
-                break
-            n += 1
-            yield frame
-    finally:
-        cap.release()
-    if n == 0:
-        raise SharedTableError(f"no frames could be read from {source}")
+def has_colour(image: np.ndarray) -> bool:
+    """False for a grayscale image (also one stored as three equal channels).
+
+    Blocks and the glove are found by colour, so a colourless image shows none of them.
+    """
+    if image.ndim != 3 or image.shape[2] < 3:
+        return False
+    step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / 250_000)))
+    px = image[::step, ::step, :3].astype(np.int16)
+    spread = px.max(axis=2) - px.min(axis=2)
+    return bool(np.mean(spread >= COLOUR_SPREAD) >= COLOUR_FRACTION)
