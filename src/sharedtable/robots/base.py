@@ -1,0 +1,237 @@
+"""The robot backend interface: the paper's motion primitive, stop/resume, state, capsules.
+
+A backend executes one *primitive* at a time, asynchronously: a command starts it and
+returns; :meth:`RobotBackend.poll` (called at the control or camera rate) advances it and
+reports the :class:`RobotState`. The primitives are those of the paper's Sec. VII-B:
+
+* :meth:`~RobotBackend.move_to` a cell or slot: Cartesian waypoints at a fixed height above
+  the table, ending above the location;
+* :meth:`~RobotBackend.grasp` / :meth:`~RobotBackend.release`: straight down to the block,
+  close / open the gripper, straight back up;
+* :meth:`~RobotBackend.home`: back to the rest pose (at the same height, over the robot's edge).
+
+:meth:`~RobotBackend.stop` halts the arm where it is (the safety path calls it when the
+hand comes too close); :meth:`~RobotBackend.resume` re-issues the remaining motion from where
+the arm stopped. A pick-and-place action is ``move_to(source), grasp(), move_to(target),
+release()`` (:func:`action_primitives`).
+
+Time is the backend's clock, a callable returning seconds: ``time.monotonic`` for hardware
+and real time, a :class:`ManualClock` to run faster than real time.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from sharedtable.actions import Action
+from sharedtable.board import Location
+from sharedtable.errors import SharedTableError
+from sharedtable.robots.capsules import Capsules
+
+Clock = Callable[[], float]  # [s] monotonic time
+
+
+class Motion(enum.StrEnum):
+    """What the arm is doing."""
+
+    IDLE = "idle"  # no primitive running: ready for the next command
+    MOVING = "moving"  # a primitive is running
+    STOPPED = "stopped"  # a primitive was halted by stop(); resume() continues it
+
+
+class Primitive(enum.StrEnum):
+    MOVE = "move"
+    GRASP = "grasp"
+    RELEASE = "release"
+    HOME = "home"
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """A backend's state at one poll.
+
+    Attributes:
+        motion: idle, moving or stopped.
+        primitive: the primitive running or halted (None when idle).
+        location: the cell or slot the tool is over (or heading for); None at home.
+        holding: the gripper holds a block.
+        remaining_s: [s] planned time left of the current primitive if it is not stopped
+            again (0 when idle; an estimate on hardware).
+        t_s: [s] the backend's clock at this poll.
+    """
+
+    motion: Motion
+    primitive: Primitive | None
+    location: Location | None
+    holding: bool
+    remaining_s: float
+    t_s: float
+
+    @property
+    def idle(self) -> bool:
+        return self.motion is Motion.IDLE
+
+
+class RobotBusyError(SharedTableError):
+    """A primitive was commanded while another one runs (or is stopped), or out of order."""
+
+
+class PrimitiveTracker:
+    """The bookkeeping every backend shares: which primitive runs, where, holding or not.
+
+    Refuses commands out of order (:class:`RobotBusyError`): a command while a primitive runs
+    or is stopped, a grasp while holding or not over a location, a release while not holding.
+    """
+
+    def __init__(self) -> None:
+        self.primitive: Primitive | None = None
+        self.location: Location | None = None
+        self.holding = False
+        self.stopped = False
+
+    def begin(self, primitive: Primitive, location: Location | None = None) -> None:
+        if self.primitive is not None:
+            state = "stopped" if self.stopped else "running"
+            raise RobotBusyError(f"cannot start {primitive}: {self.primitive} is still {state}")
+        if primitive is Primitive.GRASP:
+            if self.holding:
+                raise RobotBusyError("cannot grasp: the gripper already holds a block")
+            if self.location is None:
+                raise RobotBusyError("cannot grasp: the tool is not over a cell or slot")
+        if primitive is Primitive.RELEASE:
+            if not self.holding:
+                raise RobotBusyError("cannot release: the gripper holds nothing")
+            if self.location is None:
+                raise RobotBusyError("cannot release: the tool is not over a cell or slot")
+        self.primitive = primitive
+        if primitive is Primitive.MOVE:
+            self.location = location
+        elif primitive is Primitive.HOME:
+            self.location = None
+
+    def finish(self) -> None:
+        self.primitive = None
+        self.stopped = False
+
+    def motion(self) -> Motion:
+        if self.primitive is None:
+            return Motion.IDLE
+        return Motion.STOPPED if self.stopped else Motion.MOVING
+
+
+@runtime_checkable
+class RobotBackend(Protocol):
+    """What every robot backend provides (``ur5-kinematic``, ``ur-rtde``, later ``sim``)."""
+
+    name: str
+
+    def move_to(self, location: Location) -> None:
+        """Start the move, at the waypoint height, to above ``location`` (a cell or slot)."""
+        ...
+
+    def grasp(self) -> None:
+        """Start: down to the block under the tool, close the gripper, back up."""
+        ...
+
+    def release(self) -> None:
+        """Start: down to the placing height, open the gripper, back up."""
+        ...
+
+    def home(self) -> None:
+        """Start the move back to the rest pose."""
+        ...
+
+    def stop(self) -> None:
+        """Halt the arm now (safety stop); the primitive stays pending. Idempotent."""
+        ...
+
+    def resume(self) -> None:
+        """Continue a stopped primitive from where the arm stands. No-op unless stopped."""
+        ...
+
+    def poll(self) -> RobotState:
+        """Advance the running primitive to the clock's now and report the state."""
+        ...
+
+    def joint_positions(self) -> np.ndarray:
+        """[rad] the arm's joint angles now (as of the last poll)."""
+        ...
+
+    def capsules(self) -> Capsules:
+        """The arm's capsules in the table frame (3D) [m], as of the last poll."""
+        ...
+
+    def planar_capsules(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arm's capsules projected to the table plane: segments (K, 2, 2) [m], radii
+        (K,) [m] (the perception pipeline's ``robot_capsules``)."""
+        ...
+
+    def close(self) -> None:
+        """Release the connection (idempotent)."""
+        ...
+
+
+class ManualClock:
+    """A clock that only moves when told to (simulated time) [s]."""
+
+    def __init__(self, t_s: float = 0.0) -> None:
+        self.t_s = float(t_s)
+
+    def __call__(self) -> float:
+        return self.t_s
+
+    def advance(self, dt_s: float) -> float:
+        """Move time forward by ``dt_s`` [s] (>= 0); returns the new time."""
+        if dt_s < 0:
+            raise ValueError("time does not go backwards")
+        self.t_s += dt_s
+        return self.t_s
+
+
+def action_primitives(action: Action) -> Iterator[tuple[Primitive, Location | None]]:
+    """The primitives of one pick-and-place action (none for an idle action)."""
+    if action.is_idle:
+        return
+    yield Primitive.MOVE, action.source
+    yield Primitive.GRASP, None
+    yield Primitive.MOVE, action.target
+    yield Primitive.RELEASE, None
+
+
+def start(backend: RobotBackend, primitive: Primitive, location: Location | None = None) -> None:
+    """Command ``primitive`` on ``backend`` (``location`` for a move)."""
+    if primitive is Primitive.MOVE:
+        if location is None:
+            raise RobotBusyError("a move needs a location")
+        backend.move_to(location)
+    elif primitive is Primitive.GRASP:
+        backend.grasp()
+    elif primitive is Primitive.RELEASE:
+        backend.release()
+    else:
+        backend.home()
+
+
+def run_to_idle(
+    backend: RobotBackend, clock: ManualClock, step_s: float | None = None, limit_s: float = 3600.0
+) -> float:
+    """Advance a manual clock until the backend is idle; returns the time taken [s].
+
+    With ``step_s`` None the clock jumps by the backend's ``remaining_s`` (exact for a
+    backend that predicts its own timing); otherwise it moves in steps of ``step_s`` [s].
+    """
+    t0 = clock()
+    state = backend.poll()
+    while not state.idle:
+        if state.motion is Motion.STOPPED:
+            raise RobotBusyError("the robot is stopped: resume() it first")
+        if clock() - t0 > limit_s:
+            raise RobotBusyError(f"the primitive did not finish within {limit_s:g} s")
+        clock.advance(step_s if step_s is not None else max(state.remaining_s, 1e-9))
+        state = backend.poll()
+    return clock() - t0
