@@ -9,6 +9,9 @@ the RMS distance [m] between the touched base points and the fitted images of th
 points. A fit whose RMS residual exceeds ``max_residual_m`` (default 2 mm: a block of 0.75
 cell stands in a 6 cm cell with 7.5 mm to spare on each side) is refused, as are fewer than
 three points and points that are (nearly) collinear, which leave a rotation undetermined.
+Points on the table plane fit a mirrored table (swapped axes) exactly, turned upside down, so
+a fit whose table normal is tilted more than 10 deg from the base's z axis is refused too (the
+robot stands upright on or beside the table).
 
 Input files: JSON ``{"points": [{"table": "D7" | [x, y] | [x, y, z], "base": [x, y, z]},
 ...]}`` (a cell or slot name is its centre on the table surface) or CSV with the header
@@ -30,6 +33,7 @@ from sharedtable.robots.placement import TablePlacement
 
 DEFAULT_MAX_RESIDUAL_M = 0.002  # [m] RMS
 MIN_SPREAD_M = 0.05  # [m] the points must span at least this in two directions
+MAX_TILT_DEG = 10.0  # [deg] the base stands upright: table z within this of base z
 
 
 def fit_placement(
@@ -37,12 +41,14 @@ def fit_placement(
     base_m: np.ndarray,
     max_residual_m: float = DEFAULT_MAX_RESIDUAL_M,
     source: str = "calibration",
+    max_tilt_deg: float = MAX_TILT_DEG,
 ) -> TablePlacement:
     """The rigid transform that best maps table points (N, 3) [m] onto base points (N, 3) [m].
 
     Raises:
-        SharedTableError: fewer than 3 points, non-finite values, collinear points, or an RMS
-            residual above ``max_residual_m``.
+        SharedTableError: fewer than 3 points, non-finite values, collinear points, a table
+            tilted more than ``max_tilt_deg`` from the base's horizontal (an upside-down fit:
+            swapped axes), or an RMS residual above ``max_residual_m``.
     """
     from scipy.spatial.transform import Rotation
 
@@ -67,6 +73,14 @@ def fit_placement(
     rot, _ = Rotation.align_vectors(b - cb, a - ca)
     r = rot.as_matrix()
     t = cb - r @ ca
+    # Points on the table plane fit a mirrored table as well as the right one, turned upside
+    # down: the robot stands upright, so the table's up must be the base's up.
+    tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(r[2, 2])))))
+    if tilt > max_tilt_deg:
+        raise SharedTableError(
+            f"calibration refused: the fitted table is tilted {tilt:.0f} deg from the base's "
+            f"horizontal plane (limit {max_tilt_deg:g} deg): swapped axes or a mirrored point?"
+        )
     res = np.linalg.norm(a @ r.T + t - b, axis=1)
     rms = float(np.sqrt(np.mean(res**2)))
     if not rms <= max_residual_m:

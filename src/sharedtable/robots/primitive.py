@@ -159,20 +159,29 @@ class PrimitivePlanner:
         Raises:
             SharedTableError: unreachable within the joint limits.
         """
-        sols = self.ur5.ik(self.tool_pose_base(point_m))
+        pose = self.tool_pose_base(point_m)
+        sols = self.ur5.ik(pose, verify=False)
         if not sols:
             raise SharedTableError(
                 f"table point ({point_m[0]:.3f}, {point_m[1]:.3f}, {point_m[2]:.3f}) m is out of "
                 "the UR5's reach at this placement"
             )
         if reference is None:
-            best = min(sols, key=lambda q: float(np.abs(wrap(q[1:5] - REFERENCE_POSTURE)).sum()))
-            return wrap(best)
-        cands = [nearest_winding(q, reference) for q in sols]
-        cands = [q for q in cands if within_limits(q)]
-        if not cands:
-            raise SharedTableError("no IK solution within the joint limits")
-        return min(cands, key=lambda q: float(np.abs(q - reference).max()))
+            best = wrap(
+                min(sols, key=lambda q: float(np.abs(wrap(q[1:5] - REFERENCE_POSTURE)).sum()))
+            )
+        else:
+            cands = [nearest_winding(q, reference) for q in sols]
+            cands = [q for q in cands if within_limits(q)]
+            if not cands:
+                raise SharedTableError("no IK solution within the joint limits")
+            best = min(cands, key=lambda q: float(np.abs(q - reference).max()))
+        if self.ur5.pose_error(best, pose) > 1e-6:  # the analytic solution is checked by FK
+            raise SharedTableError(
+                f"IK failed at table point ({point_m[0]:.3f}, {point_m[1]:.3f}, "
+                f"{point_m[2]:.3f}) m (numerically degenerate pose)"
+            )
+        return best
 
     def line(self, q_start: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
         """A continuous joint path (N, 6) [rad] for the TCP's straight line from where it is

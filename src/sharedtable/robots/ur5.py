@@ -113,11 +113,12 @@ class UR5:
         return t
 
     # ------------------------------------------------------------------ inverse
-    def ik(self, tcp: np.ndarray, tol_m: float = 1e-6) -> list[np.ndarray]:
+    def ik(self, tcp: np.ndarray, tol_m: float = 1e-6, verify: bool = True) -> list[np.ndarray]:
         """All inverse-kinematics solutions (each (6,) [rad], in (-pi, pi]) for a TCP pose.
 
-        Hawkins' closed form; solutions whose forward kinematics miss ``tcp`` by more than
-        ``tol_m`` [m] (or 1e-6 in rotation) are dropped. At the wrist singularity
+        Hawkins' closed form; with ``verify``, solutions whose forward kinematics miss ``tcp``
+        by more than ``tol_m`` [m] (or 1e-6 in rotation) are dropped (without, the caller
+        checks the one it picks with :meth:`pose_error`). At the wrist singularity
         (``sin q5 = 0``) joint 6 is set to 0. Windings ``q_i +- 2 pi`` are equivalent; see
         :func:`nearest_winding`.
         """
@@ -166,7 +167,7 @@ class UR5:
                     t34 = _inv(t12 @ t23) @ t14
                     q4 = math.atan2(t34[1, 0], t34[0, 0])
                     q = wrap(np.array([q1, q2, q3, q4, q5, q6]))
-                    if self.pose_error(q, tcp) <= tol_m:
+                    if not verify or self.pose_error(q, tcp) <= tol_m:
                         out.append(q)
         return _unique(out)
 
@@ -242,10 +243,8 @@ def nearest_winding(q: np.ndarray, reference: np.ndarray) -> np.ndarray:
     q = np.asarray(q, float)
     ref = np.asarray(reference, float)
     out = q + TWO_PI * np.round((ref - q) / TWO_PI)
-    over = out > JOINT_LIMIT_RAD
-    out[over] -= TWO_PI
-    under = out < -JOINT_LIMIT_RAD
-    out[under] += TWO_PI
+    out -= TWO_PI * np.ceil(np.maximum(out - JOINT_LIMIT_RAD, 0.0) / TWO_PI)
+    out += TWO_PI * np.ceil(np.maximum(-JOINT_LIMIT_RAD - out, 0.0) / TWO_PI)
     return out
 
 
