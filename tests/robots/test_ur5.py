@@ -7,6 +7,7 @@ import pytest
 
 from sharedtable.board import Cell, Slot
 from sharedtable.errors import SharedTableError
+from sharedtable.layout import builtin_names, load_layout
 from sharedtable.robots.placement import TablePlacement, nominal_placement, rot_z
 from sharedtable.robots.primitive import TOOL_DOWN, PrimitivePlanner
 from sharedtable.robots.ur5 import (
@@ -65,15 +66,31 @@ def _all_locations(g):
     return cells + [Slot(i + 1) for i in range(len(g.slot_columns))]
 
 
-def test_every_cell_and_slot_is_reachable_at_the_nominal_placement(planner, hard):
-    locs = _all_locations(hard.geometry)
-    assert len(locs) == 7 * 15 + 6
+@pytest.mark.parametrize("name", builtin_names())
+def test_every_cell_and_slot_is_reachable_at_the_nominal_placement(name):
+    g = load_layout(name).geometry
+    planner = PrimitivePlanner(g, nominal_placement(g))
+    locs = _all_locations(g)
+    assert len(locs) == g.rows * g.cols + len(g.slot_columns)
     for loc in locs:
         r = planner.reach(loc)
         assert r["ik_residual_m"] < 1e-3, loc
         assert r["within_limits"], loc
         assert r["self_clearance_m"] > 0, loc  # no non-adjacent capsules touch
         assert r["link_height_m"] > 0, loc  # the moving links stay above the table
+
+
+def test_lines_between_any_two_locations_are_continuous(planner, hard):
+    """Random pairs of cells and slots: the hover-height line between them has a continuous
+    joint path on one IK branch (no singularity anywhere over the table)."""
+    locs = _all_locations(hard.geometry)
+    rng = np.random.default_rng(11)
+    q = planner.home_q
+    for i in rng.choice(len(locs), size=25):
+        path = planner.line(q, planner.above_m(locs[i]))
+        assert np.abs(np.diff(path, axis=0)).max() <= planner.config.max_joint_step_rad
+        assert all(within_limits(p) for p in path[:: max(1, len(path) // 10)])
+        q = path[-1]
 
 
 def test_reached_pose_is_the_cell_with_the_tool_down(planner, hard):

@@ -320,3 +320,19 @@ def test_cli_dry_run_writes_the_same_file_twice(tmp_path, capsys):
     assert f1.read_text() == f2.read_text()
     first = json.loads(f1.read_text().splitlines()[0])
     assert first["call"] == "setTcp"
+
+
+def test_pose_vector_round_trips_rotations_including_half_turns():
+    from sharedtable.robots.ur_rtde import pose_matrix
+
+    rng = np.random.default_rng(2)
+    rots = list(Rotation.random(50, random_state=3).as_matrix())
+    for axis in np.eye(3).tolist() + [[1, 1, 0], [0.3, -0.2, 0.9]]:  # half turns
+        rots.append(Rotation.from_rotvec(np.pi * np.array(axis) / np.linalg.norm(axis)).as_matrix())
+    for r in rots:
+        t = np.eye(4)
+        t[:3, :3] = r
+        t[:3, 3] = rng.normal(size=3)
+        vec = pose_vector(t)
+        np.testing.assert_allclose(Rotation.from_rotvec(vec[3:]).as_matrix(), r, atol=1e-6)
+        np.testing.assert_allclose(pose_matrix(vec), t, atol=1e-6)

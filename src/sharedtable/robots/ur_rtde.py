@@ -106,6 +106,20 @@ def pose_vector(pose: np.ndarray) -> list[float]:
     return [*(float(v) for v in np.asarray(pose)[:3, 3]), *(float(v) for v in axis)]
 
 
+def pose_matrix(vector: list[float]) -> np.ndarray:
+    """UR's ``[x, y, z, rx, ry, rz]`` -> a 4 x 4 pose (Rodrigues' formula)."""
+    v = np.asarray(vector, float)
+    rv = v[3:]
+    angle = float(np.linalg.norm(rv))
+    t = np.eye(4)
+    if angle > 1e-12:
+        k = rv / angle
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        t[:3, :3] = np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * (kx @ kx)
+    t[:3, 3] = v[:3]
+    return t
+
+
 def line_limits(
     step: Step, planner: PrimitivePlanner, max_speed_rad_s: float, max_accel_rad_s2: float
 ) -> tuple[float, float]:
@@ -167,12 +181,7 @@ class DryRunRTDE:
         }.get(call, True)
 
     def _solve(self, pose: list[float]) -> np.ndarray:
-        from scipy.spatial.transform import Rotation
-
-        t = np.eye(4)
-        t[:3, :3] = Rotation.from_rotvec(pose[3:]).as_matrix()
-        t[:3, 3] = pose[:3]
-        sols = self.planner.ur5.ik(t)
+        sols = self.planner.ur5.ik(pose_matrix(pose))
         if not sols:
             raise SharedTableError(f"dry run: moveL target {pose[:3]} is out of reach")
         from sharedtable.robots.ur5 import nearest_winding
@@ -454,5 +463,6 @@ __all__ = [
     "Motion",
     "RobotFault",
     "URRTDEBackend",
+    "pose_matrix",
     "pose_vector",
 ]
