@@ -202,6 +202,9 @@ def _png_header_claiming(path, width, height):
         "demo-missing-parent",
         "calibrate-out-is-folder",
         "calibrate-bad-square",
+        "perceive-no-device",
+        "perceive-corrupt-video",
+        "perceive-bad-fps",
     ],
 )
 def test_bad_inputs_give_one_error_line(case, layout_scene, tmp_path, capsys):
@@ -237,6 +240,13 @@ def test_bad_inputs_give_one_error_line(case, layout_scene, tmp_path, capsys):
         argv, expect = ["perception-demo", "-o", str(tmp_path / "no" / "demo")], "does not exist"
     elif case == "calibrate-out-is-folder":
         argv, expect = ["calibrate", scene, "-o", str(tmp_path)], "is a folder"
+    elif case == "perceive-no-device":  # OpenCV's own warning must not reach stderr
+        argv, expect = ["perceive", "99", "--calib", calib], "cannot open camera 99"
+    elif case == "perceive-corrupt-video":
+        (tmp_path / "bad.avi").write_bytes(b"not a video" * 50)
+        argv, expect = ["perceive", str(tmp_path / "bad.avi"), "--calib", calib], "bad.avi"
+    elif case == "perceive-bad-fps":
+        argv, expect = [*perceive, "--fps", "nan"], "frame rate"
     else:
         argv = ["calibrate", scene, "-o", str(tmp_path / "c.json"), "--square", "nan"]
         expect = "--square"

@@ -126,6 +126,22 @@ def parse_resolution(text: str) -> tuple[int, int]:
     return check_resolution((w, h))  # type: ignore[return-value]
 
 
+def _open_capture(factory: Callable[[Any], Any] | None, target: Any) -> Any:
+    """``factory(target)`` (default ``cv2.VideoCapture``) with OpenCV's own warnings muted:
+    a failure to open is reported as one ``error:`` line by the caller."""
+    if factory is not None:
+        return factory(target)
+    import cv2
+    from cv2.utils import logging as cv_log
+
+    level = cv_log.getLogLevel()
+    cv_log.setLogLevel(cv_log.LOG_LEVEL_SILENT)
+    try:
+        return cv2.VideoCapture(target)
+    finally:
+        cv_log.setLogLevel(level)
+
+
 def _fit(image: np.ndarray, resolution: tuple[int, int] | None) -> np.ndarray:
     if resolution is None or (image.shape[1], image.shape[0]) == resolution:
         return image
@@ -460,7 +476,7 @@ class VideoFileCamera(_CaptureSource):
         p = Path(path)
         if not p.is_file():
             raise SharedTableError(f"video not found: {p}")
-        cap = (capture_factory or cv2.VideoCapture)(str(p))
+        cap = _open_capture(capture_factory, str(p))
         if not cap.isOpened():
             raise SharedTableError(f"cannot open video {p} (corrupt or unsupported format)")
         native = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
@@ -528,7 +544,7 @@ class DeviceCamera(_CaptureSource):
 
         rate = check_fps(fps)
         size = check_resolution(resolution)
-        cap = (capture_factory or cv2.VideoCapture)(int(index))
+        cap = _open_capture(capture_factory, int(index))
         if not cap.isOpened():
             raise SharedTableError(f"cannot open camera {index}")
         if size is not None:

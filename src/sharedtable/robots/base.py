@@ -158,6 +158,10 @@ class RobotBackend(Protocol):
         """Advance the running primitive to the clock's now and report the state."""
         ...
 
+    def state(self) -> RobotState:
+        """The state as of the last poll (no clock read, no I/O)."""
+        ...
+
     def joint_positions(self) -> np.ndarray:
         """[rad] the arm's joint angles now (as of the last poll)."""
         ...
