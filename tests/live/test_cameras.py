@@ -286,3 +286,32 @@ def test_specs_and_options(tmp_path):
     for fps in (0, -1, float("nan"), float("inf"), 1e9):
         with pytest.raises(SharedTableError, match="frame rate"):
             ImageFolderCamera([tmp_path / "x.png"], fps=fps)
+
+
+def test_synthetic_camera_and_perception_measure_the_glove_to_the_ur5(hard):
+    """The composition the live loop uses: a UR5 backend's planar capsules are drawn by the
+    synthetic camera and measured against by the pipeline; the clearance matches the truth."""
+    from sharedtable.board import Cell, Owner
+    from sharedtable.perception.calibration import calibrate
+    from sharedtable.perception.pipeline import PerceptionPipeline
+    from sharedtable.robots.base import ManualClock, run_to_idle
+    from sharedtable.robots.ur5_kinematic import UR5KinematicBackend
+
+    g = hard.geometry
+    clock = ManualClock()
+    robot = UR5KinematicBackend(g, clock=clock)
+    robot.move_to(Cell.parse("C8"))
+    clock.advance(robot.poll().remaining_s / 2)  # mid-move, over the grid
+    robot.poll()
+    human = g.arm(Owner.HUMAN)
+    human_q = human.choose_ik(tuple(g.cell_xy(Cell.parse("B4"))))
+    snap = lambda: TableSnapshot(  # noqa: E731
+        hard.state, human_q=tuple(human_q), robot_capsules=robot.planar_capsules()
+    )
+    cam = SyntheticCamera(snap, g, np.random.default_rng(9))
+    pipe = PerceptionPipeline(calibrate(cam.empty_image(), g), g, initial=hard.state)
+    frame = cam.read()
+    obs = pipe.process(frame.image, robot_capsules=robot.planar_capsules())
+    assert np.isfinite(frame.truth.arm_distance_m)
+    assert abs(obs.arm.distance_m - frame.truth.arm_distance_m) < 0.01
+    run_to_idle(robot, clock)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from sharedtable.board import Cell
 from sharedtable.cli import run
 from sharedtable.errors import SharedTableError
 from sharedtable.robots.calibration import fit_placement, read_point_pairs
@@ -81,9 +82,7 @@ def test_point_files_json_with_cell_names_and_csv(tmp_path, hard):
     g = hard.geometry
     r, t = _truth()
     names = ["A1", "A15", "G15", "G1"]
-    table = np.array(
-        [[*g.location_xy(__import__("sharedtable.board").board.Cell.parse(n)), 0.0] for n in names]
-    )
+    table = np.array([[*g.location_xy(Cell.parse(n)), 0.0] for n in names])
     base = _touch(table, r, t, 0.0)
     js = tmp_path / "points.json"
     js.write_text(

@@ -146,10 +146,10 @@ def test_whole_trials_respect_the_speed_limit(layouts):
             for a in acts:
                 for loc in (a.source, a.target):
                     be.move_to(loc)
-                    steps += be._steps
+                    steps += be.plan
                     run_to_idle(be, clock)
                     (be.grasp if not be.poll().holding else be.release)()
-                    steps += be._steps
+                    steps += be.plan
                     run_to_idle(be, clock)
             for s in steps:
                 if s.kind == "motion":

@@ -132,6 +132,11 @@ class UR5KinematicBackend:
             self._t_s,
         )
 
+    @property
+    def plan(self) -> tuple[Step, ...]:
+        """The current primitive's steps still to run (the current one first)."""
+        return tuple(self._steps)
+
     def joint_positions(self) -> np.ndarray:
         return self._q.copy()
 
