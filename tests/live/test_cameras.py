@@ -10,16 +10,17 @@ from sharedtable.layout import load_layout  # noqa: E402
 from sharedtable.live.cameras import (  # noqa: E402
     CAMERAS,
     CameraSource,
-    DeviceCamera,
-    ImageFolderCamera,
-    SyntheticCamera,
-    TableSnapshot,
-    VideoFileCamera,
     frames,
     open_camera,
     parse_camera_spec,
     parse_resolution,
 )
+from sharedtable.live.capture import (  # noqa: E402
+    DeviceCamera,
+    ImageFolderCamera,
+    VideoFileCamera,
+)
+from sharedtable.live.synthetic_camera import SyntheticCamera, TableSnapshot  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,8 @@ from sharedtable.cli import run
 from sharedtable.errors import SharedTableError
 from sharedtable.robots.base import ManualClock, Motion, RobotBackend, run_to_idle
 from sharedtable.robots.trial import execute_actions, robot_actions
-from sharedtable.robots.ur5 import UR5, nearest_winding, within_limits
-from sharedtable.robots.ur_rtde import RobotFault, URRTDEBackend, pose_vector
+from sharedtable.robots.ur5 import UR5, nearest_winding, pose_matrix, pose_vector, within_limits
+from sharedtable.robots.ur_rtde import RobotFault, URRTDEBackend
 
 
 def _pose(vec):
@@ -323,8 +323,6 @@ def test_cli_dry_run_writes_the_same_file_twice(tmp_path, capsys):
 
 
 def test_pose_vector_round_trips_rotations_including_half_turns():
-    from sharedtable.robots.ur_rtde import pose_matrix
-
     rng = np.random.default_rng(2)
     rots = list(Rotation.random(50, random_state=3).as_matrix())
     for axis in np.eye(3).tolist() + [[1, 1, 0], [0.3, -0.2, 0.9]]:  # half turns

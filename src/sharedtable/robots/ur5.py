@@ -232,6 +232,42 @@ def non_adjacent_clearance(segs: np.ndarray, radii: np.ndarray, names: tuple[str
     return best
 
 
+def pose_vector(pose: np.ndarray) -> list[float]:
+    """A 4 x 4 pose -> the UR controllers' ``[x, y, z, rx, ry, rz]`` (m, rotation vector in rad)."""
+    r = np.asarray(pose, float)[:3, :3]
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
+    if angle < 1e-9:
+        axis = np.zeros(3)
+    elif math.pi - angle < 1e-6:  # near a half turn: axis from the diagonal
+        axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
+        i = int(np.argmax(axis))
+        for j in range(3):
+            if j != i:
+                axis[j] = math.copysign(axis[j], r[i, j] + r[j, i])
+        axis = axis / np.linalg.norm(axis) * angle
+    else:
+        axis = (
+            np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+            / (2.0 * math.sin(angle))
+            * angle
+        )
+    return [*(float(v) for v in np.asarray(pose)[:3, 3]), *(float(v) for v in axis)]
+
+
+def pose_matrix(vector: list[float]) -> np.ndarray:
+    """UR's ``[x, y, z, rx, ry, rz]`` -> a 4 x 4 pose (Rodrigues' formula)."""
+    v = np.asarray(vector, float)
+    rv = v[3:]
+    angle = float(np.linalg.norm(rv))
+    t = np.eye(4)
+    if angle > 1e-12:
+        k = rv / angle
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        t[:3, :3] = np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * (kx @ kx)
+    t[:3, 3] = v[:3]
+    return t
+
+
 def within_limits(q: np.ndarray) -> bool:
     """True when every joint is within +/-2 pi."""
     return bool(np.all(np.abs(np.asarray(q, float)) <= JOINT_LIMIT_RAD + 1e-12))

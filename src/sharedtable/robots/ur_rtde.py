@@ -25,20 +25,16 @@ within ``position_tolerance_m`` of the goal (the progress alone is also negative
 asynchronous command has started). A protective or emergency stop of the controller is
 reported as an error. At connection the TCP offset is set (``setTcp``) to the model's tool.
 
-``--dry-run`` connects to nothing: :class:`DryRunRTDE` stands in for the three interfaces,
-records every command sent to the control and IO interfaces as a JSON line (``{"seq",
-"interface", "call", "args"}``; numbers rounded to 1e-6; status queries are not commands and
-are not recorded) and completes each motion at once.
+``--dry-run`` connects to nothing: :class:`~sharedtable.robots.rtde_dry_run.DryRunRTDE`
+stands in for the three interfaces, records every command sent to the control and IO
+interfaces as a JSON line (``{"seq", "interface", "call", "args"}``; numbers rounded to 1e-6;
+status queries are not commands and are not recorded) and completes each motion at once.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -50,7 +46,8 @@ from sharedtable.robots.base import Clock, Motion, Primitive, PrimitiveTracker, 
 from sharedtable.robots.capsules import Capsules
 from sharedtable.robots.placement import TablePlacement, nominal_placement
 from sharedtable.robots.primitive import PrimitiveConfig, PrimitivePlanner, Step
-from sharedtable.robots.ur5 import UR5, within_limits
+from sharedtable.robots.rtde_dry_run import DryRunRTDE
+from sharedtable.robots.ur5 import UR5, pose_vector, within_limits
 
 STOP_DECEL_M_S2 = 10.0  # [m/s^2] ur_rtde's stopL default
 STOP_DECEL_RAD_S2 = 2.0  # [rad/s^2] ur_rtde's stopJ default
@@ -84,42 +81,6 @@ class DigitalOutputGripper:
         self.io.setStandardDigitalOut(self.pin, self.close_level if close else not self.close_level)
 
 
-def pose_vector(pose: np.ndarray) -> list[float]:
-    """A 4 x 4 pose -> UR's ``[x, y, z, rx, ry, rz]`` (m, rotation vector in rad)."""
-    r = np.asarray(pose, float)[:3, :3]
-    angle = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
-    if angle < 1e-9:
-        axis = np.zeros(3)
-    elif math.pi - angle < 1e-6:  # near a half turn: axis from the diagonal
-        axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
-        i = int(np.argmax(axis))
-        for j in range(3):
-            if j != i:
-                axis[j] = math.copysign(axis[j], r[i, j] + r[j, i])
-        axis = axis / np.linalg.norm(axis) * angle
-    else:
-        axis = (
-            np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-            / (2.0 * math.sin(angle))
-            * angle
-        )
-    return [*(float(v) for v in np.asarray(pose)[:3, 3]), *(float(v) for v in axis)]
-
-
-def pose_matrix(vector: list[float]) -> np.ndarray:
-    """UR's ``[x, y, z, rx, ry, rz]`` -> a 4 x 4 pose (Rodrigues' formula)."""
-    v = np.asarray(vector, float)
-    rv = v[3:]
-    angle = float(np.linalg.norm(rv))
-    t = np.eye(4)
-    if angle > 1e-12:
-        k = rv / angle
-        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-        t[:3, :3] = np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * (kx @ kx)
-    t[:3, 3] = v[:3]
-    return t
-
-
 def line_limits(
     step: Step, planner: PrimitivePlanner, max_speed_rad_s: float, max_accel_rad_s2: float
 ) -> tuple[float, float]:
@@ -139,84 +100,6 @@ def line_limits(
         return 0.25, 1.2  # no joint moves: ur_rtde's defaults, never binding
     ratio = float(np.min(dx[keep] / dq[keep]))  # [m/rad]
     return max_speed_rad_s * ratio, max_accel_rad_s2 * ratio
-
-
-class DryRunRTDE:
-    """Stand-in for ``RTDEControlInterface``, ``RTDEReceiveInterface`` and ``RTDEIOInterface``
-    that records every call and completes every motion at once (see module docstring).
-
-    Attributes:
-        calls: the recorded calls, in order (dicts, JSON-ready).
-    """
-
-    def __init__(self, planner: PrimitivePlanner) -> None:
-        self.planner = planner
-        self.calls: list[dict] = []
-        self._q = planner.home_q.copy()
-        self._pose = pose_vector(planner.ur5.fk(self._q))
-        self.control = _Recorder(self, "control")
-        self.receive = _Recorder(self, "receive")
-        self.io = _Recorder(self, "io")
-
-    def record(self, interface: str, call: str, args: tuple) -> Any:
-        if interface != "receive" and not call.startswith(("get", "is")):  # commands only
-            self.calls.append(
-                {"seq": len(self.calls), "interface": interface, "call": call, "args": _round(args)}
-            )
-        if call == "moveL":
-            self._pose = list(args[0])
-            self._q = self._solve(args[0])
-            return True
-        if call == "moveJ":
-            self._q = np.array(args[0], float)
-            self._pose = pose_vector(self.planner.ur5.fk(self._q))
-            return True
-        return {
-            "getAsyncOperationProgress": -1,
-            "getActualQ": list(self._q),
-            "getActualTCPPose": list(self._pose),
-            "isProtectiveStopped": False,
-            "isEmergencyStopped": False,
-            "isConnected": True,
-        }.get(call, True)
-
-    def _solve(self, pose: list[float]) -> np.ndarray:
-        sols = self.planner.ur5.ik(pose_matrix(pose))
-        if not sols:
-            raise SharedTableError(f"dry run: moveL target {pose[:3]} is out of reach")
-        from sharedtable.robots.ur5 import nearest_winding
-
-        cands = [nearest_winding(s, self._q) for s in sols]
-        return min(cands, key=lambda q: float(np.abs(q - self._q).max()))
-
-    def write(self, path: str | Path) -> None:
-        """Write the recorded calls as JSON lines."""
-        with open(path, "w", encoding="utf-8") as f:
-            for c in self.calls:
-                f.write(json.dumps(c) + "\n")
-
-
-class _Recorder:
-    def __init__(self, owner: DryRunRTDE, interface: str) -> None:
-        self._owner = owner
-        self._interface = interface
-
-    def __getattr__(self, call: str) -> Callable[..., Any]:
-        if call.startswith("_"):
-            raise AttributeError(call)
-        return lambda *args: self._owner.record(self._interface, call, args)
-
-
-def _round(value):
-    if isinstance(value, float):
-        return round(value, 6) + 0.0  # no "-0.0"
-    if isinstance(value, (list, tuple)):
-        return [_round(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _round(value.tolist())
-    if isinstance(value, np.generic):
-        return _round(value.item())
-    return value
 
 
 def connect(host: str) -> tuple[Any, Any, Any]:
@@ -463,6 +346,4 @@ __all__ = [
     "Motion",
     "RobotFault",
     "URRTDEBackend",
-    "pose_matrix",
-    "pose_vector",
 ]
