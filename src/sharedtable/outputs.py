@@ -30,7 +30,10 @@ def _make_parent(path: Path) -> None:
 
 
 def output_file(
-    path: str | Path, force: bool = False, suffixes: tuple[str, ...] | None = None
+    path: str | Path,
+    force: bool = False,
+    suffixes: tuple[str, ...] | None = None,
+    option: str = "--out",
 ) -> Path:
     """A file path the command may write (checked, parent folder created).
 
@@ -38,31 +41,45 @@ def output_file(
         path: the requested output file.
         force: an existing file may be overwritten.
         suffixes: the suffixes the command can write (lower case, with the dot), or None.
+        option: the option that named it (for messages).
 
     Raises:
         SharedTableError: the path is a folder, has a wrong suffix, or exists without ``force``.
     """
     path = Path(path)
     if path.is_dir():
-        raise SharedTableError(f"{path} is a folder; give a file name")
+        raise SharedTableError(f"{option} {path} is a folder; give a file name")
     if suffixes is not None and path.suffix.lower() not in suffixes:
-        got = f"suffix {path.suffix!r}" if path.suffix else "no suffix"
-        raise SharedTableError(f"cannot write {path}: {got} (use {', '.join(suffixes)})")
+        raise SharedTableError(
+            f"{option} {path}: the file name must end in one of {', '.join(suffixes)}"
+        )
     if path.exists() and not force:
         raise SharedTableError(f"{path} exists; pass --force to overwrite it")
     _make_parent(path)
     return path
 
 
-def output_dir(path: str | Path) -> Path:
+def output_dir(
+    path: str | Path, force: bool = False, names: tuple[str, ...] = (), option: str = "--out"
+) -> Path:
     """A folder the command may write into (created if missing).
 
+    Args:
+        path: the requested folder.
+        force: the files ``names`` in it may be overwritten.
+        names: the files the command writes there (refused if present, without ``force``).
+        option: the option that named it (for messages).
+
     Raises:
-        SharedTableError: a file is in the way, or the folder cannot be created or written.
+        SharedTableError: a file is in the way, one of ``names`` exists without ``force``, or
+            the folder cannot be created or written.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise SharedTableError(f"{path} is a file; give a folder")
+        raise SharedTableError(f"{option} {path} is a file; give a folder")
+    existing = [path / n for n in names if (path / n).exists()]
+    if existing and not force:
+        raise SharedTableError(f"{existing[0]} exists; pass --force to overwrite it")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
