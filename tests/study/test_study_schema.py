@@ -10,9 +10,11 @@ import pytest
 from sharedtable.errors import SharedTableError
 from sharedtable.study.schema import (
     COLUMNS,
+    ROBOTS,
     exclusions,
     included_trials,
     is_synthetic,
+    levels,
     read_trials,
     validate_trials,
     write_trials,
@@ -63,8 +65,6 @@ def test_missing_columns_are_listed_in_schema_order(raw):
         ("q3", "2.5", r"column 'q3', row 1: expected an integer"),
         ("safety_stops", "many", r"column 'safety_stops', row 1: expected an integer >= 0"),
         ("robot_time_s", "fast", r"column 'robot_time_s', row 1: expected a number > 0"),
-        ("robot", "helpful", r"column 'robot', row 1: expected one of 'task-oriented', "),
-        ("scenario", "medium", r"column 'scenario', row 1: expected one of 'easy', 'hard'"),
         ("excluded", "maybe", r"column 'excluded', row 1: expected true or false"),
     ],
 )
@@ -89,6 +89,38 @@ def test_out_of_range_answers(raw, column, value, message):
     raw.loc[0, column] = value
     with pytest.raises(SharedTableError, match=message):
         validate_trials(raw)
+
+
+@pytest.mark.parametrize(
+    ("column", "value", "levels"),
+    [
+        ("robot", "helpful", "task-oriented, supportive, helpful"),
+        ("scenario", "medium", "easy, hard, medium"),
+    ],
+)
+def test_a_level_few_participants_have_is_reported_as_a_typo(raw, column, value, levels):
+    # Factor levels are the names in the data; one odd cell is caught as a level that most
+    # participants never met, naming the column and the row.
+    raw.loc[0, column] = value
+    with pytest.raises(
+        SharedTableError,
+        match=rf"column '{column}', row 1: level '{value}' is met by 1 of 16 included "
+        rf"participants \(levels {levels}\)",
+    ):
+        validate_trials(raw)
+
+
+def test_levels_are_named_by_the_data(raw):
+    # Issue 12: scenario=crossing is a design like the paper's; three levels work too.
+    crossing = raw.replace({"scenario": {"hard": "crossing"}})
+    clean = validate_trials(crossing)
+    assert levels(clean) == {"robot": ROBOTS, "scenario": ("easy", "crossing")}
+    third = crossing[crossing["scenario"] == "easy"].assign(scenario="wide")
+    third["order"] = (third.groupby("participant").cumcount() + 5).astype(str)
+    clean = validate_trials(pd.concat([crossing, third], ignore_index=True))
+    assert levels(clean)["scenario"] == ("easy", "crossing", "wide")
+    with pytest.raises(SharedTableError, match="one level \\('easy'\\) among included"):
+        validate_trials(raw[raw["scenario"] == "easy"])
 
 
 def test_error_lists_several_rows(raw):

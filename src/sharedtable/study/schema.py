@@ -3,7 +3,13 @@
 :data:`COLUMNS` is the single source of truth (``docs/study.md`` documents the same table).
 :func:`validate_trials` checks a raw table and returns a typed, canonical copy; every problem is
 reported as one :class:`~sharedtable.errors.SharedTableError` line naming the column, the row
-(counted from 1 after the header) and the offending value.
+(counted from 1 after the header) and the offending value. Cells are parsed by a pydantic model
+built from :data:`COLUMNS`; the checks across rows (one ``excluded`` flag per participant, no
+trial twice, every condition once) are not per-row constraints, so they are written out here.
+
+Design: the two within-subject factors are the columns ``robot`` and ``scenario``; their levels
+are the names found in the data (at least two each), the paper's ``task-oriented, supportive``
+and ``easy, hard`` being the default and coming first as reference levels (:func:`levels`).
 
 Exclusion rule: participants are excluded with the optional boolean column ``excluded`` (and
 an optional free-text ``exclusion_reason``), constant over the participant's rows. Excluded rows
@@ -13,25 +19,38 @@ statistic; see :func:`included_trials`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 from sharedtable.errors import SharedTableError
+from sharedtable.study.design import FACTORS, PAPER_ROBOTS, PAPER_SCENARIOS
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-ROBOTS: tuple[str, str] = ("task-oriented", "supportive")
-"""Levels of the robot factor, reference level first."""
+ROBOTS: tuple[str, str] = PAPER_ROBOTS
+"""The paper's levels of the robot factor, reference level first (the default design)."""
 
-SCENARIOS: tuple[str, str] = ("easy", "hard")
-"""Levels of the scenario factor, reference level first."""
+SCENARIOS: tuple[str, str] = PAPER_SCENARIOS
+"""The paper's levels of the scenario factor, reference level first (the default design)."""
 
 SCALE_ITEMS: tuple[str, ...] = ("q1", "q2", "q3", "q4", "q5")
 INDIVIDUAL_ITEMS: tuple[str, ...] = ("i1", "i2", "i3", "i4", "i5")
+MEASURE_COLUMNS: tuple[str, ...] = (
+    "safety_stops",
+    "robot_time_s",
+    "human_time_s",
+    "human_idle_ratio",
+    "robot_supportive_actions",
+    "human_supportive_actions",
+)
+"""The objective measures of a trial, as the study server's API names them too."""
+
 TRIALS_PER_PARTICIPANT = len(ROBOTS) * len(SCENARIOS)
+"""Trials per participant in the paper's design."""
 
 
 @dataclass(frozen=True)
@@ -40,12 +59,11 @@ class Column:
 
     Attributes:
         name: Column name.
-        kind: ``str``, ``choice``, ``int``, ``float`` or ``bool``.
+        kind: ``str``, ``int``, ``float`` or ``bool``.
         description: One line for the documentation.
         required: Whether the column must be present.
         minimum: Smallest allowed value (numbers).
         maximum: Largest allowed value (numbers).
-        choices: Allowed values (``choice``).
         exclusive_minimum: Whether ``minimum`` itself is not allowed.
     """
 
@@ -55,13 +73,10 @@ class Column:
     required: bool = True
     minimum: float | None = None
     maximum: float | None = None
-    choices: tuple[str, ...] = ()
     exclusive_minimum: bool = False
 
     def expectation(self) -> str:
         """Describe the accepted values in a few words (used in error messages)."""
-        if self.kind == "choice":
-            return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.kind == "bool":
             return "true or false"
         if self.kind == "str":
@@ -84,15 +99,9 @@ def _likert(name: str, what: str) -> Column:
 
 COLUMNS: tuple[Column, ...] = (
     Column("participant", "str", "Participant identifier (kept as text: 'P01', '7')."),
-    Column("robot", "choice", "Robot mode of the trial.", choices=ROBOTS),
-    Column("scenario", "choice", "Block configuration of the trial.", choices=SCENARIOS),
-    Column(
-        "order",
-        "int",
-        "Position of the trial in the session (1 = first).",
-        minimum=1,
-        maximum=TRIALS_PER_PARTICIPANT,
-    ),
+    Column("robot", "str", "Robot mode of the trial (a level of the robot factor)."),
+    Column("scenario", "str", "Block configuration of the trial (a level of the scenario factor)."),
+    Column("order", "int", "Position of the trial in the session (1 = first).", minimum=1),
     Column("safety_stops", "int", "Number of robot safety stops in the trial.", minimum=0),
     Column(
         "robot_time_s",
@@ -126,26 +135,21 @@ COLUMNS: tuple[Column, ...] = (
         required=False,
     ),
     Column(
-        "exclusion_reason",
-        "str",
-        "Why the participant was excluded (free text).",
-        required=False,
+        "exclusion_reason", "str", "Why the participant was excluded (free text).", required=False
     ),
     Column(
-        "synthetic",
-        "bool",
-        "True for data made by 'sharedtable study example'.",
-        required=False,
+        "synthetic", "bool", "True for data made by 'sharedtable study example'.", required=False
     ),
 )
 """Every column of the trial log, in canonical order."""
 
 COLUMN_BY_NAME: dict[str, Column] = {c.name: c for c in COLUMNS}
 REQUIRED_COLUMNS: tuple[str, ...] = tuple(c.name for c in COLUMNS if c.required)
-KEY_COLUMNS: tuple[str, str, str] = ("participant", "robot", "scenario")
+KEY_COLUMNS: tuple[str, str, str] = ("participant", *FACTORS)
 
 _TRUE = {"true", "t", "yes", "y", "1"}
 _FALSE = {"false", "f", "no", "n", "0"}
+_RANGE_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 _MAX_SHOWN = 3
 
 
@@ -168,50 +172,157 @@ def _is_blank(value: Any) -> bool:
         return False
 
 
-def _coerce(column: Column, value: Any) -> Any:
-    """Convert one non-blank cell to the column's type, or raise ValueError."""
-    kind = column.kind
-    if kind in ("str", "choice"):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        text = str(value).strip()
-        if kind == "choice" and text not in column.choices:
-            raise ValueError
-        return text
-    if kind == "bool":
-        if isinstance(value, bool) or type(value).__name__ == "bool_":
-            return bool(value)
-        text = str(value).strip().lower()
-        if text in _TRUE:
-            return True
-        if text in _FALSE:
-            return False
-        raise ValueError
-    if isinstance(value, bool) or type(value).__name__ == "bool_":
-        raise ValueError
-    number = float(str(value).strip()) if isinstance(value, str) else float(value)
-    if number != number or number in (float("inf"), float("-inf")):
-        raise ValueError
-    if kind == "int":
-        if not number.is_integer():
-            raise ValueError
-        return int(number)
+def _is_bool(value: Any) -> bool:
+    return isinstance(value, bool) or type(value).__name__ == "bool_"
+
+
+def _number(value: Any) -> float:
+    """A finite float from a cell (``'3'``, ``'3.0'``, ``3``); booleans are not numbers."""
+    if _is_bool(value):
+        raise ValueError("a boolean is not a number")
+    number = float(value.strip()) if isinstance(value, str) else float(value)
+    if not math.isfinite(number):
+        raise ValueError("not finite")
     return number
 
 
-def _in_range(column: Column, value: float) -> bool:
-    if column.minimum is not None:
-        if value < column.minimum or (column.exclusive_minimum and value == column.minimum):
-            return False
-    return column.maximum is None or value <= column.maximum
+def _text(value: Any) -> str:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    return str(value).strip()
+
+
+def _boolean(value: Any) -> bool:
+    if _is_bool(value):
+        return bool(value)
+    text = str(value).strip().lower()
+    if text in _TRUE | _FALSE:
+        return text in _TRUE
+    raise ValueError("not a boolean")
+
+
+def _row_model() -> Any:
+    """The pydantic model of one row, built from :data:`COLUMNS` (cells blank -> None)."""
+    from pydantic import BeforeValidator, ConfigDict, Field, create_model
+
+    fields: dict[str, Any] = {}
+    for c in COLUMNS:
+        if c.kind == "str":
+            kind: Any = Annotated[str, BeforeValidator(_text)]
+        elif c.kind == "bool":
+            kind = Annotated[bool, BeforeValidator(_boolean)]
+        else:
+            bounds = {"le": c.maximum}
+            bounds["gt" if c.exclusive_minimum else "ge"] = c.minimum
+            base = int if c.kind == "int" else float
+            kind = Annotated[base, BeforeValidator(_number), Field(**bounds)]
+        fields[c.name] = (kind | None, None)
+    return create_model("TrialRow", __config__=ConfigDict(extra="forbid"), **fields)
+
+
+def _parse_cells(frame: pd.DataFrame, source: str) -> dict[str, list[Any]]:
+    """Parse every cell with the row model; raise on the first column (schema order) in error."""
+    from pydantic import ValidationError
+
+    model = _row_model()
+    names = [c for c in frame.columns]
+    parsed: dict[str, list[Any]] = {name: [] for name in names}
+    problems: dict[str, dict[str, list[int]]] = {}
+    for position, row in enumerate(frame.itertuples(index=False, name=None)):
+        cells = {name: None if _is_blank(v) else v for name, v in zip(names, row, strict=True)}
+        try:
+            values = model.model_validate(cells).model_dump()
+        except ValidationError as exc:
+            values = dict(cells)
+            for error in exc.errors():
+                name = str(error["loc"][0])
+                kind = "range" if error["type"] in _RANGE_ERRORS else "type"
+                problems.setdefault(name, {}).setdefault(kind, []).append(position)
+                values[name] = None
+        for name in names:
+            parsed[name].append(values[name])
+    for column in COLUMNS:
+        found = problems.get(column.name, {})
+        if found.get("type"):
+            bad = found["type"]
+            raise SharedTableError(
+                f"{source}: column {column.name!r}, {_rows(bad)}: expected "
+                f"{column.expectation()}, got {frame[column.name].iloc[bad[0]]!r}"
+            )
+        if found.get("range"):
+            bad = found["range"]
+            value = _number(frame[column.name].iloc[bad[0]])
+            shown = int(value) if column.kind == "int" else value
+            raise SharedTableError(
+                f"{source}: column {column.name!r}, {_rows(bad)}: value {shown!r} out "
+                f"of range, expected {column.expectation()}"
+            )
+    return parsed
+
+
+def _ordered(seen: Iterable[str], preferred: Sequence[str]) -> tuple[str, ...]:
+    """The levels in ``seen``: known (paper) levels first in their order, then first seen."""
+    unique = list(dict.fromkeys(seen))
+    return tuple(
+        [lv for lv in preferred if lv in unique] + [lv for lv in unique if lv not in preferred]
+    )
+
+
+def _check_design(
+    parsed: dict[str, list[Any]], excluded: list[bool], source: str
+) -> dict[str, tuple[str, ...]]:
+    """Every included participant has every robot x scenario condition; return the levels."""
+    rows = [p for p in range(len(excluded)) if not excluded[p]]
+    participants = parsed["participant"]
+    found = {
+        factor: _ordered((parsed[factor][p] for p in rows), default)
+        for factor, default in zip(FACTORS, (ROBOTS, SCENARIOS), strict=True)
+    }
+    people = sorted({participants[p] for p in rows})
+    for factor, levels in found.items():
+        if rows and len(levels) < 2:
+            raise SharedTableError(
+                f"{source}: column {factor!r} has one level ({levels[0]!r}) among included "
+                "participants; a within-subject factor needs at least 2"
+            )
+        for level in levels:  # a level most participants lack is most likely a typo
+            holders = {participants[p] for p in rows if parsed[factor][p] == level}
+            if len(holders) * 2 < len(people):
+                where = [p for p in rows if parsed[factor][p] == level]
+                raise SharedTableError(
+                    f"{source}: column {factor!r}, {_rows(where)}: level {level!r} is met by "
+                    f"{len(holders)} of {len(people)} included participants (levels "
+                    f"{', '.join(levels)}); every participant needs every condition once"
+                )
+    n_cells = len(found["robot"]) * len(found["scenario"])
+    for position, order in enumerate(parsed["order"]):
+        if order is not None and order > n_cells:
+            raise SharedTableError(
+                f"{source}: column 'order', {_rows([position])}: value {order} out of range, "
+                f"expected an integer in 1..{n_cells}"
+            )
+    expected = {(r, s) for r in found["robot"] for s in found["scenario"]}
+    seen: dict[str, set[tuple[str, str]]] = {}
+    for p in rows:
+        seen.setdefault(participants[p], set()).add((parsed["robot"][p], parsed["scenario"][p]))
+    for pid, conditions in seen.items():
+        lacking = sorted(expected - conditions)
+        if lacking:
+            listed = ", ".join(f"{r}/{s}" for r, s in lacking)
+            raise SharedTableError(
+                f"{source}: participant {pid!r} is missing condition(s) {listed}; every "
+                f"included participant needs all {n_cells} robot x scenario trials (mark the "
+                "participant excluded=true to keep an incomplete record)"
+            )
+    return found
 
 
 def validate_trials(raw: pd.DataFrame, source: str = "trial log") -> pd.DataFrame:
     """Validate a raw trial log and return a typed, canonical copy.
 
-    Checks, in order: unknown columns, missing columns, cell types, blanks, ranges, the
-    ``excluded`` flag being constant per participant, duplicated trials, duplicated ``order``
-    within a participant, and every included participant having all four conditions.
+    Checks, in order: unknown columns, missing columns, cell types and ranges, blank keys, the
+    ``excluded`` flag being constant per participant, blanks, duplicated trials, duplicated
+    ``order`` within a participant, and every included participant having every condition.
 
     Args:
         raw: The table as read (any dtypes; strings are parsed).
@@ -220,6 +331,7 @@ def validate_trials(raw: pd.DataFrame, source: str = "trial log") -> pd.DataFram
     Returns:
         A new frame with the columns in canonical order, ``excluded`` (bool) always present,
         integer columns as nullable ``Int64``, float columns as ``float64``, text as ``str``.
+        ``frame.attrs["levels"]`` holds the factor levels (see :func:`levels`).
 
     Raises:
         SharedTableError: On the first problem found, in one line.
@@ -244,53 +356,17 @@ def validate_trials(raw: pd.DataFrame, source: str = "trial log") -> pd.DataFram
         raise SharedTableError(f"{source}: no rows")
 
     frame = raw.reset_index(drop=True)
-    parsed: dict[str, list[Any]] = {}
-    blanks: dict[str, list[int]] = {}
-    for column in COLUMNS:
-        if column.name not in frame.columns:
-            continue
-        values: list[Any] = []
-        bad: list[int] = []
-        out_of_range: list[int] = []
-        blank_rows: list[int] = []
-        for position, value in enumerate(frame[column.name].tolist()):
-            if _is_blank(value):
-                values.append(None)
-                blank_rows.append(position)
-                continue
-            try:
-                converted = _coerce(column, value)
-            except (TypeError, ValueError):
-                bad.append(position)
-                values.append(None)
-                continue
-            if column.kind in ("int", "float") and not _in_range(column, converted):
-                out_of_range.append(position)
-            values.append(converted)
-        if bad:
-            first = frame[column.name].iloc[bad[0]]
-            raise SharedTableError(
-                f"{source}: column {column.name!r}, {_rows(bad)}: expected "
-                f"{column.expectation()}, got {first!r}"
-            )
-        if out_of_range:
-            first = values[out_of_range[0]]
-            raise SharedTableError(
-                f"{source}: column {column.name!r}, {_rows(out_of_range)}: value {first!r} out "
-                f"of range, expected {column.expectation()}"
-            )
-        parsed[column.name] = values
-        blanks[column.name] = blank_rows
-
+    frame.columns = names
+    parsed = _parse_cells(frame, source)
     for key in KEY_COLUMNS:
-        if blanks[key]:
+        blank = [p for p, v in enumerate(parsed[key]) if v in (None, "")]
+        if blank:
             raise SharedTableError(
-                f"{source}: column {key!r}, {_rows(blanks[key])}: empty; expected "
+                f"{source}: column {key!r}, {_rows(blank)}: empty; expected "
                 f"{COLUMN_BY_NAME[key].expectation()}"
             )
     n_rows = len(frame)
-    excluded = parsed.get("excluded", [None] * n_rows)
-    excluded = [False if flag is None else flag for flag in excluded]
+    excluded = [bool(flag) for flag in parsed.get("excluded", [False] * n_rows)]
     participants = parsed["participant"]
 
     flags: dict[str, set[bool]] = {}
@@ -306,7 +382,7 @@ def validate_trials(raw: pd.DataFrame, source: str = "trial log") -> pd.DataFram
     for column in COLUMNS:
         if not column.required or column.name in KEY_COLUMNS:
             continue
-        empty = [p for p in blanks[column.name] if not excluded[p]]
+        empty = [p for p, v in enumerate(parsed[column.name]) if v is None and not excluded[p]]
         if empty:
             raise SharedTableError(
                 f"{source}: column {column.name!r}, {_rows(empty)}: empty; expected "
@@ -334,43 +410,41 @@ def validate_trials(raw: pd.DataFrame, source: str = "trial log") -> pd.DataFram
                 f"{source}: participant {pid!r} has order {order} on {len(positions)} trials "
                 f"({_rows(positions)}); each trial needs its own position in the session"
             )
-
-    expected = {(r, s) for r in ROBOTS for s in SCENARIOS}
-    seen: dict[str, set[tuple[str, str]]] = {}
-    for position in range(n_rows):
-        if not excluded[position]:
-            seen.setdefault(participants[position], set()).add(
-                (parsed["robot"][position], parsed["scenario"][position])
-            )
-    for pid, conditions in seen.items():
-        lacking = sorted(expected - conditions)
-        if lacking:
-            listed = ", ".join(f"{r}/{s}" for r, s in lacking)
-            raise SharedTableError(
-                f"{source}: participant {pid!r} is missing condition(s) {listed}; every "
-                "included participant needs all four robot x scenario trials (mark the "
-                "participant excluded=true to keep an incomplete record)"
-            )
+    found = _check_design(parsed, excluded, source)
 
     out: dict[str, Any] = {}
     for column in COLUMNS:
         if column.name == "excluded":
             out["excluded"] = pd.Series(excluded, dtype=bool)
+        elif column.name not in parsed:
             continue
-        if column.name not in parsed:
-            continue
-        values = parsed[column.name]
-        if column.kind == "int":
-            out[column.name] = pd.array(values, dtype="Int64")
+        elif column.kind == "int":
+            out[column.name] = pd.array(parsed[column.name], dtype="Int64")
         elif column.kind == "float":
-            out[column.name] = pd.Series(
-                [float("nan") if v is None else v for v in values], dtype="float64"
-            )
+            values = [math.nan if v is None else v for v in parsed[column.name]]
+            out[column.name] = pd.Series(values, dtype="float64")
         elif column.kind == "bool":
-            out[column.name] = pd.Series([bool(v) for v in values], dtype=bool)
+            out[column.name] = pd.Series([bool(v) for v in parsed[column.name]], dtype=bool)
         else:
-            out[column.name] = pd.Series(["" if v is None else v for v in values], dtype=str)
-    return pd.DataFrame(out)
+            values = ["" if v is None else v for v in parsed[column.name]]
+            out[column.name] = pd.Series(values, dtype=str)
+    clean = pd.DataFrame(out)
+    clean.attrs["levels"] = {factor: list(lv) for factor, lv in found.items()}
+    return clean
+
+
+def levels(trials: pd.DataFrame) -> dict[str, tuple[str, ...]]:
+    """The levels of ``robot`` and ``scenario`` among included participants, reference first.
+
+    The paper's levels, where present, come first in the paper's order (so the default design
+    reads ``task-oriented, supportive`` and ``easy, hard``); other names follow in the order of
+    their first row.
+    """
+    data = included_trials(trials)
+    return {
+        factor: _ordered(data[factor].astype(str), default)
+        for factor, default in zip(FACTORS, (ROBOTS, SCENARIOS), strict=True)
+    }
 
 
 def included_trials(trials: pd.DataFrame) -> pd.DataFrame:
@@ -430,6 +504,8 @@ def read_trials(path: str | Path) -> pd.DataFrame:
 
     file = Path(path)
     fmt = _format_of(file)
+    if file.is_dir():
+        raise SharedTableError(f"{file} is a folder; expected a .{fmt} trial log")
     if not file.is_file():
         raise SharedTableError(f"trial log not found: {file}")
     try:
@@ -450,23 +526,28 @@ def write_trials(trials: pd.DataFrame, path: str | Path, force: bool = False) ->
 
     Args:
         trials: The table (validated or not; it is validated before writing).
-        path: Target ``.csv`` or ``.parquet`` file.
+        path: Target ``.csv`` or ``.parquet`` file; its folder must exist.
         force: Overwrite an existing file.
 
     Returns:
         The path written.
 
     Raises:
-        SharedTableError: If the file exists and ``force`` is false, or the data are invalid.
+        SharedTableError: If the path is not writable as a file, exists and ``force`` is
+            false, or the data are invalid.
     """
+    import io
+
+    from sharedtable.study.outputs import check_output_file, write_atomic
+
     file = Path(path)
     fmt = _format_of(file)
-    if file.exists() and not force:
-        raise SharedTableError(f"{file} already exists; use --force to overwrite it")
+    check_output_file(file, force)
     clean = validate_trials(trials, source="data to write")
-    file.parent.mkdir(parents=True, exist_ok=True)
+    buffer = io.BytesIO()
     if fmt == "csv":
-        clean.to_csv(file, index=False)
+        buffer.write(clean.to_csv(index=False).encode("utf-8"))
     else:
-        clean.to_parquet(file, index=False)
+        clean.to_parquet(buffer, index=False)
+    write_atomic(file, buffer.getvalue())
     return file

@@ -157,13 +157,15 @@ def simulate(
 
 
 def session_order(participant_index: int) -> list[tuple[str, str]]:
-    """The trial sequence of a participant: robot order counterbalanced, easy before hard.
+    """The trial sequence of a participant under the paper's scheme (robot order
+    counterbalanced, easy before hard within each robot; :mod:`sharedtable.study.design`).
 
     Even-indexed participants meet the task-oriented robot first, odd-indexed the supportive
-    one; within each robot block the easy scenario precedes the hard one.
+    one.
     """
-    robots = ROBOTS if participant_index % 2 == 0 else ROBOTS[::-1]
-    return [(robot, scenario) for robot in robots for scenario in SCENARIOS]
+    from sharedtable.study.design import PAPER_DESIGN, schedule
+
+    return [(c.robot, c.scenario) for c in schedule(PAPER_DESIGN, "paper", participant_index)]
 
 
 def generate(
