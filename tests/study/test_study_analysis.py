@@ -207,3 +207,17 @@ def test_synthetic_generator_is_seeded_labelled_and_counterbalanced():
     items = np.stack([null[f"q{k}"].ravel() for k in range(1, 6)], axis=-1)
     items[:, 3:] = 6 - items[:, 3:]
     assert 0.6 < cronbach_alpha(items) < 0.95
+
+
+@pytest.mark.parametrize("column", ["human_idle_ratio", "robot_time_s", "human_time_s"])
+def test_a_constant_non_integer_measure_reports_no_test(trials, column):
+    # Issue 11: a constant 0.3 made pingouin return round-off F < 0 and the effect size
+    # divided by zero. Constant data have no test: NaN statistics, Wilcoxon as primary.
+    flat = trials.copy()
+    flat[column] = 0.3
+    res = analyze(validate_trials(flat), rng=np.random.default_rng(0), n_boot=20)[column]
+    assert res.anova.implementation == "none (no variation)"
+    assert all(math.isnan(t.f) and math.isnan(t.np2) for t in res.anova.terms)
+    assert [(t.df1, t.df2) for t in res.anova.terms] == [(1, 15)] * 3
+    assert res.primary == "wilcoxon" and all(math.isnan(w.p) for w in res.wilcoxon)
+    json.dumps(res.to_dict(), allow_nan=False)

@@ -82,3 +82,13 @@ def test_bootstrap_is_seeded_and_brackets_the_estimate():
     assert (a.n_clusters, a.n_observations, a.n_items) == (20, 80, 5)
     with pytest.raises(SharedTableError, match="same number of questionnaires"):
         bootstrap_alpha(items[:-1], clusters[:-1], np.random.default_rng(0))
+
+
+def test_the_bootstraps_vectorised_alpha_equals_pingouin_on_every_resample():
+    from sharedtable.study.scoring import _alpha_of_resamples
+
+    rng = np.random.default_rng(8)
+    latent = rng.normal(size=(30, 1))
+    items = np.clip(np.rint(3 + latent + rng.normal(size=(30, 5))), 1, 5)
+    resamples = items[rng.integers(0, 30, size=(25, 30))]
+    assert np.allclose(_alpha_of_resamples(resamples), cronbach_alpha(resamples), atol=1e-12)

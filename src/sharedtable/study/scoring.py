@@ -1,6 +1,7 @@
 """Scoring of the questionnaire: reverse coding, the scale score and Cronbach's alpha.
 
-Pure numpy (no pandas): the functions take arrays, so they are easy to test by hand.
+The functions take numpy arrays, so they are easy to test by hand; Cronbach's alpha itself is
+pingouin's, and only the participant (cluster) bootstrap of its interval is written out here.
 """
 
 from __future__ import annotations
@@ -63,10 +64,10 @@ def scale_score(recoded: ArrayLike) -> NDArray[np.float64]:
 
 
 def cronbach_alpha(items: ArrayLike) -> float | NDArray[np.float64]:
-    """Cronbach's alpha of an ``(..., observations, items)`` array (batched over leading axes).
+    """Cronbach's alpha of an ``(..., observations, items)`` array (pingouin).
 
-    ``alpha = k / (k - 1) * (1 - sum_j var(item_j) / var(total))`` with sample variances
-    (``ddof = 1``).
+    Each ``(observations, items)`` matrix goes to ``pingouin.cronbach_alpha``; leading axes
+    are independent datasets.
 
     Args:
         items: Answers (already reverse-coded), at least 2 observations and 2 items.
@@ -78,16 +79,34 @@ def cronbach_alpha(items: ArrayLike) -> float | NDArray[np.float64]:
     Raises:
         SharedTableError: With fewer than 2 items or 2 observations.
     """
+    import pandas as pd
+    import pingouin as pg
+
     array = np.asarray(items, dtype=float)
     if array.ndim < 2 or array.shape[-1] < 2 or array.shape[-2] < 2:
         raise SharedTableError("Cronbach's alpha needs at least 2 observations and 2 items")
-    k = array.shape[-1]
-    item_var = array.var(axis=-2, ddof=1).sum(axis=-1)
-    total_var = array.sum(axis=-1).var(axis=-1, ddof=1)
+    flat = array.reshape(-1, *array.shape[-2:])
+    out = np.full(flat.shape[0], np.nan)
+    for index, matrix in enumerate(flat):
+        if matrix.sum(axis=1).var() > 0:  # else alpha is 0/0
+            out[index] = pg.cronbach_alpha(data=pd.DataFrame(matrix))[0]
+    return float(out[0]) if array.ndim == 2 else out.reshape(array.shape[:-2])
+
+
+def _alpha_of_resamples(resampled: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Alpha of each ``(observations, items)`` resample, vectorised (NaN for zero variance).
+
+    Hand-written on purpose: ``pingouin.cronbach_alpha`` takes one DataFrame at a time and its
+    interval is Feldt's parametric one, which assumes independent observations; the cluster
+    bootstrap below needs thousands of resamples of participants. Checked against
+    :func:`cronbach_alpha` (pingouin) in the tests.
+    """
+    k = resampled.shape[-1]
+    item_var = resampled.var(axis=-2, ddof=1).sum(axis=-1)
+    total_var = resampled.sum(axis=-1).var(axis=-1, ddof=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         alpha = k / (k - 1) * (1.0 - item_var / total_var)
-    alpha = np.where(total_var > 0, alpha, np.nan)
-    return float(alpha) if alpha.ndim == 0 else alpha
+    return np.where(total_var > 0, alpha, np.nan)
 
 
 @dataclass(frozen=True)
@@ -165,7 +184,7 @@ def bootstrap_alpha(
     estimate = cronbach_alpha(matrix)
     draws = rng.integers(0, n_clusters, size=(n_boot, n_clusters))
     resampled = blocks[draws].reshape(n_boot, n_clusters * sizes[0], matrix.shape[1])
-    boot = np.asarray(cronbach_alpha(resampled), dtype=float)
+    boot = _alpha_of_resamples(resampled)
     boot = boot[np.isfinite(boot)]
     tail = (1 - confidence) / 2
     if boot.size:

@@ -104,9 +104,26 @@ class AnovaResult:
 
 
 def _partial_eta(f: float, df1: float, df2: float) -> float:
-    if not math.isfinite(f):
+    if not math.isfinite(f) or f < 0:
         return float("nan")
     return f * df1 / (f * df1 + df2)
+
+
+def _no_variation(values: NDArray[np.float64]) -> bool:
+    """True when the values are constant up to round-off (no test is defined on them)."""
+    scale = max(1.0, float(np.abs(values).max())) if values.size else 1.0
+    return values.size == 0 or float(np.ptp(values)) <= 1e-12 * scale
+
+
+def _undefined_terms(within: Sequence[str], n: int, levels: Sequence[int]) -> tuple[AnovaTerm, ...]:
+    """The terms of an ANOVA of constant data: dfs as usual, every statistic NaN."""
+    a, b = levels
+    nan = math.nan
+    dfs = {within[0]: a - 1, within[1]: b - 1, _interaction_name(within): (a - 1) * (b - 1)}
+    return tuple(
+        AnovaTerm(source, nan, float(df), float(df * (n - 1)), nan, nan, nan)
+        for source, df in dfs.items()
+    )
 
 
 def _interaction_name(within: Sequence[str]) -> str:
@@ -153,6 +170,11 @@ def rm_anova(data: pd.DataFrame, dv: str, within: Sequence[str], subject: str) -
     _check_long(data, dv, within, subject)
     frame = data[[subject, *within, dv]].copy()
     frame[dv] = frame[dv].astype(float)
+    n_subjects = int(frame[subject].nunique())
+    if _no_variation(frame[dv].to_numpy()):  # F is 0/0: report no test instead of noise
+        levels = [int(frame[w].nunique()) for w in within]
+        terms = _undefined_terms(within, n_subjects, levels)
+        return AnovaResult(dv, terms, "none (no variation)", n_subjects)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         table = pg.rm_anova(
@@ -319,24 +341,29 @@ class WilcoxonResult:
         return jsonable(asdict(self))
 
 
+def _pingouin_wilcoxon(d: NDArray[np.float64], method: str) -> tuple[float, float, float]:
+    """W, p and the matched-pairs rank-biserial correlation of ``d`` (pingouin, scipy)."""
+    import pingouin as pg
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        table = pg.wilcoxon(d, zero_method="wilcox", method=method, correction=False)
+    row = table.iloc[0]
+    return float(row["W_val"]), float(row["p_val"]), float(row["RBC"])
+
+
 def rank_biserial(differences: ArrayLike) -> float:
-    """Matched-pairs rank-biserial correlation of paired differences (Kerby 2014).
+    """Matched-pairs rank-biserial correlation of paired differences (Kerby 2014; pingouin).
 
     Zero differences are dropped; ties get average ranks.
 
     Returns:
         ``(R+ - R-) / (R+ + R-)`` in [-1, 1], NaN if every difference is zero.
     """
-    from scipy.stats import rankdata
-
     d = np.asarray(differences, dtype=float)
-    d = d[d != 0]
-    if d.size == 0:
+    if not np.any(d != 0):
         return float("nan")
-    ranks = rankdata(np.abs(d))
-    r_plus = ranks[d > 0].sum()
-    r_minus = ranks[d < 0].sum()
-    return float((r_plus - r_minus) / (r_plus + r_minus))
+    return _pingouin_wilcoxon(d, "approx")[2]
 
 
 def wilcoxon_signed_rank(
@@ -349,17 +376,17 @@ def wilcoxon_signed_rank(
     first_label: str = "",
     second_label: str = "",
 ) -> WilcoxonResult:
-    """Two-sided Wilcoxon signed-rank test of ``first - second`` (scipy).
+    """Two-sided Wilcoxon signed-rank test of ``first - second`` (pingouin over scipy).
 
     Zero differences are dropped (``zero_method="wilcox"``). The exact null distribution is
     used when there are at most 50 non-zero differences without ties, otherwise the normal
-    approximation with tie correction.
+    approximation with tie correction and no continuity correction. ``R+`` and ``R-`` follow
+    from pingouin's rank-biserial correlation ``r``: they sum to ``n(n + 1) / 2`` (average
+    ranks keep that sum), so ``R+ = T (1 + r) / 2``.
 
     Raises:
         SharedTableError: If the inputs differ in length or contain NaN.
     """
-    from scipy import stats
-
     x = np.asarray(first, dtype=float)
     y = np.asarray(second, dtype=float)
     if x.shape != y.shape or x.ndim != 1:
@@ -368,17 +395,12 @@ def wilcoxon_signed_rank(
         raise SharedTableError("the Wilcoxon test got missing values")
     d = x - y
     nonzero = d[d != 0]
-    ranks = stats.rankdata(np.abs(nonzero))
-    r_plus = float(ranks[nonzero > 0].sum())
-    r_minus = float(ranks[nonzero < 0].sum())
     common = {
         "comparison": comparison,
         "factor": factor,
         "level": level,
         "first": first_label,
         "second": second_label,
-        "r_plus": r_plus,
-        "r_minus": r_minus,
         "n": int(nonzero.size),
         "n_pairs": int(d.size),
         "median_difference": float(np.median(d)) if d.size else math.nan,
@@ -386,6 +408,8 @@ def wilcoxon_signed_rank(
     if nonzero.size == 0:
         return WilcoxonResult(
             statistic=math.nan,
+            r_plus=0.0,
+            r_minus=0.0,
             p=math.nan,
             p_holm=math.nan,
             rbc=math.nan,
@@ -395,16 +419,17 @@ def wilcoxon_signed_rank(
         )
     ties = np.unique(np.abs(nonzero)).size < nonzero.size
     exact = nonzero.size <= 50 and not ties and nonzero.size == d.size
-    method = "exact" if exact else "approx"
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        result = stats.wilcoxon(d, zero_method="wilcox", alternative="two-sided", method=method)
+    statistic, p, rbc = _pingouin_wilcoxon(d, "exact" if exact else "approx")
+    total = nonzero.size * (nonzero.size + 1) / 2  # rank sums are multiples of 1/2:
+    r_plus = round(total * (1 + rbc)) / 2  # round away the float error of r
     note = "" if nonzero.size >= 6 else "fewer than 6 non-zero differences: very low power"
     return WilcoxonResult(
-        statistic=float(result.statistic),
-        p=float(result.pvalue),
-        p_holm=float(result.pvalue),
-        rbc=(r_plus - r_minus) / (r_plus + r_minus),
+        statistic=statistic,
+        r_plus=r_plus,
+        r_minus=total - r_plus,
+        p=p,
+        p_holm=p,
+        rbc=rbc,
         method="exact" if exact else "normal approximation",
         note=note,
         **common,
@@ -412,20 +437,20 @@ def wilcoxon_signed_rank(
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
-    """Holm's step-down adjusted p-values (NaN entries are left out of the family).
+    """Holm's step-down adjusted p-values (statsmodels ``multipletests``).
+
+    NaN entries (comparisons without a test) are left out of the family and stay NaN.
 
     Returns:
         Adjusted p-values in the input order, capped at 1.
     """
+    from statsmodels.stats.multitest import multipletests
+
     values = np.asarray(pvalues, dtype=float)
     adjusted = np.full(values.shape, np.nan)
-    finite = np.flatnonzero(np.isfinite(values))
-    m = finite.size
-    order = finite[np.argsort(values[finite], kind="stable")]
-    running = 0.0
-    for rank, index in enumerate(order):
-        running = max(running, min(1.0, (m - rank) * values[index]))
-        adjusted[index] = running
+    finite = np.isfinite(values)
+    if finite.any():
+        adjusted[finite] = multipletests(values[finite], method="holm")[1]
     return [float(v) for v in adjusted]
 
 
