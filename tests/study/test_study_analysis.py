@@ -31,7 +31,7 @@ MEASURE_KEYS = [
 
 def test_results_cover_every_measure_and_serialise(results):
     assert list(results.measures) == MEASURE_KEYS == [m.key for m in measures()]
-    payload = json.loads(json.dumps(results.to_dict(), allow_nan=False))
+    payload = json.loads(json.dumps(results.to_dict(), allow_nan=False))["measures"]
     assert list(payload) == MEASURE_KEYS
     for key in ("robot_time_s", "human_idle_ratio", "proficiency"):
         terms = payload[key]["anova"]["terms"]

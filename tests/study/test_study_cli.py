@@ -133,7 +133,19 @@ def test_example_options_and_errors(tmp_path, capsys):
 def test_analyze_json_parses_and_has_every_measure(example_csv, capsys):
     assert run(["analyze", str(example_csv), "--json", "--bootstrap", "100"]) == 0
     payload = json.loads(capsys.readouterr().out)
-    assert set(payload) == MEASURES
+    assert set(payload["measures"]) == MEASURES
+    # Issue 12: the synthetic flag and the exclusions travel with every output, not only md.
+    assert payload["synthetic"] is True
+    assert payload["participants"]["n_analysed"] == 16
+    assert payload["participants"]["excluded"] == [
+        {"participant": "P17", "reason": "synthetic: robot failure"},
+        {"participant": "P18", "reason": "synthetic: did not follow directions"},
+    ]
+    assert payload["design"]["levels"] == {
+        "robot": ["task-oriented", "supportive"],
+        "scenario": ["easy", "hard"],
+    }
+    payload = payload["measures"]
     robot_time = payload["robot_time_s"]
     assert {"primary", "decision", "reason", "normality", "anova", "wilcoxon"} <= set(robot_time)
     robot = robot_time["anova"]["terms"][0]
@@ -164,7 +176,9 @@ def test_analyze_out_writes_the_report_and_refuses_to_overwrite(example_csv, tmp
     } <= names
     assert "data:image/png;base64," in (out / "report.html").read_text(encoding="utf-8")
     assert "](fig5_objective.png)" in (out / "report.md").read_text(encoding="utf-8")
-    assert set(json.loads((out / "results.json").read_text(encoding="utf-8"))) == MEASURES
+    saved = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert set(saved["measures"]) == MEASURES
+    assert saved["synthetic"] is True and saved["participants"]["n_excluded"] == 2
     assert (out / "fig5_objective.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     capsys.readouterr()
     assert run(["analyze", str(example_csv), "--out", str(out)]) == 2
@@ -185,7 +199,7 @@ def test_analyze_out_writes_the_report_and_refuses_to_overwrite(example_csv, tmp
         == 0
     )
     captured = capsys.readouterr()
-    assert set(json.loads(captured.out)) == MEASURES  # stdout stays pure JSON
+    assert set(json.loads(captured.out)["measures"]) == MEASURES  # stdout stays pure JSON
     assert "wrote" in captured.err
 
 

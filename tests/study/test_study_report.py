@@ -5,6 +5,7 @@ from __future__ import annotations
 import base64
 import re
 
+import pandas as pd
 import pytest
 
 from sharedtable.study.analysis import prepare
@@ -57,3 +58,50 @@ def test_figures_are_png(trials, figures):
     prepared = prepare(trials)
     for png in (objective_figure(prepared), subjective_figure(prepared), *figures.values()):
         assert png.startswith(PNG) and len(png) > 5000
+
+
+def test_user_text_is_escaped_in_markdown_and_html(trials):
+    # Issue 11: an exclusion reason with a newline and "# heading" stayed markup.
+    import numpy as np
+
+    from sharedtable.study.analysis import analyze
+    from sharedtable.study.schema import validate_trials
+
+    hostile = trials.copy()
+    reason = "robot failure\n# heading <script>alert(1)</script> | **x**"
+    hostile.loc[hostile["participant"] == "P17", "exclusion_reason"] = reason
+    res = analyze(validate_trials(hostile), rng=np.random.default_rng(0), n_boot=20)
+    text = render_markdown(res)
+    assert not any(line.startswith("# heading") for line in text.splitlines())
+    line = next(line for line in text.splitlines() if line.startswith("- P17"))
+    assert line == r"- P17: robot failure \# heading \<script\>alert(1)\</script\> \| \*\*x\*\*"
+    page = render_html(res)
+    assert "<h1>heading" not in page and "<script>" not in page
+    assert (
+        "<li>P17: robot failure # heading &lt;script&gt;alert(1)&lt;/script&gt; | **x**</li>"
+        in page
+    )
+
+
+def test_a_design_named_by_the_data_runs_end_to_end(trials):
+    # Issue 12: scenario=crossing, and a third robot level, through analysis, report, plots.
+    import numpy as np
+
+    from sharedtable.study.analysis import analyze
+    from sharedtable.study.schema import validate_trials
+
+    crossing = trials.replace({"scenario": {"hard": "crossing"}})
+    res = analyze(validate_trials(crossing), rng=np.random.default_rng(0), n_boot=20)
+    assert res.levels == {
+        "robot": ("task-oriented", "supportive"),
+        "scenario": ("easy", "crossing"),
+    }
+    assert res["safety_stops"].comparison("robot", "crossing").p < 0.05
+    planned = crossing[crossing["robot"] == "supportive"].assign(robot="planned")
+    planned["order"] = planned.groupby("participant").cumcount() + 5
+    three = validate_trials(pd.concat([crossing, planned], ignore_index=True))
+    res = analyze(three, rng=np.random.default_rng(0), n_boot=20)
+    assert res["robot_time_s"].anova.term("robot").df1 == 2
+    assert len(res["robot_time_s"].wilcoxon) == 2 * 3 + 3 * 1  # robot pairs x 2, scenario x 3
+    assert "design 3 (robot: task-oriented, supportive, planned) x 2" in render_markdown(res)
+    assert all(png.startswith(PNG) for png in all_figures(prepare(three)).values())

@@ -33,12 +33,11 @@ from sharedtable.errors import SharedTableError
 from sharedtable.study.questionnaire import Questionnaire, load_questionnaire
 from sharedtable.study.schema import (
     INDIVIDUAL_ITEMS,
-    ROBOTS,
     SCALE_ITEMS,
-    SCENARIOS,
     exclusions,
     included_trials,
     is_synthetic,
+    levels,
 )
 from sharedtable.study.scoring import Reliability, bootstrap_alpha, recode_items, scale_score
 from sharedtable.study.stats import (
@@ -147,15 +146,18 @@ class MeasureResult:
     descriptives: tuple[CellSummary, ...]
     reliability: Reliability | None = None
 
-    def comparison(self, factor: str, level: str) -> WilcoxonResult:
+    def comparison(self, factor: str, level: str, first: str | None = None) -> WilcoxonResult:
         """The Wilcoxon comparison of ``factor`` within ``level`` of the other factor.
+
+        With more than two levels, ``first`` picks the pair (default: the first listed).
 
         Raises:
             SharedTableError: If there is none.
         """
         for result in self.wilcoxon:
             if result.factor == factor and result.level == level:
-                return result
+                if first is None or result.first == first:
+                    return result
         raise SharedTableError(f"no Wilcoxon comparison of {factor} within {level}")
 
     def to_dict(self) -> dict[str, Any]:
@@ -191,6 +193,7 @@ class StudyResults:
         normality_alpha: Level of the Shapiro-Wilk checks.
         method: ``auto`` or ``paper``.
         supportive_actions: Mean supportive actions per agent and cell (descriptive only).
+        levels: The levels of ``robot`` and ``scenario``, reference level first.
     """
 
     measures: dict[str, MeasureResult]
@@ -201,6 +204,7 @@ class StudyResults:
     normality_alpha: float
     method: str
     supportive_actions: dict[str, dict[str, float]] = field(default_factory=dict)
+    levels: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> MeasureResult:
         try:
@@ -209,8 +213,38 @@ class StudyResults:
             raise SharedTableError(f"no measure {key!r}; have {', '.join(self.measures)}") from exc
 
     def to_dict(self) -> dict[str, Any]:
-        """One JSON object keyed by measure (every value JSON-serialisable, NaN as null)."""
-        return {key: result.to_dict() for key, result in self.measures.items()}
+        """One JSON object (every value JSON-serialisable, NaN as null).
+
+        Keys: ``synthetic`` (data made by ``study example``), ``design`` (factors, levels),
+        ``participants`` (analysed ids and the excluded ones with their reasons),
+        ``settings`` (alpha, normality alpha, method), ``supportive_actions`` and
+        ``measures`` (keyed by measure).
+        """
+        return jsonable(
+            {
+                "synthetic": self.synthetic,
+                "design": {
+                    "within": list(self.levels),
+                    "levels": {k: list(v) for k, v in self.levels.items()},
+                },
+                "participants": {
+                    "n_analysed": len(self.participants),
+                    "analysed": list(self.participants),
+                    "n_excluded": len(self.excluded),
+                    "excluded": [
+                        {"participant": pid, "reason": reason}
+                        for pid, reason in self.excluded.items()
+                    ],
+                },
+                "settings": {
+                    "alpha": self.alpha,
+                    "normality_alpha": self.normality_alpha,
+                    "method": self.method,
+                },
+                "supportive_actions": self.supportive_actions,
+                "measures": {key: result.to_dict() for key, result in self.measures.items()},
+            }
+        )
 
 
 def prepare(trials: pd.DataFrame, questionnaire: Questionnaire | None = None) -> pd.DataFrame:
@@ -229,11 +263,12 @@ def prepare(trials: pd.DataFrame, questionnaire: Questionnaire | None = None) ->
 
     q = questionnaire or load_questionnaire()
     data = included_trials(trials)
+    found = levels(trials)
     out = pd.DataFrame(
         {
             "participant": data["participant"].astype(str),
-            "robot": pd.Categorical(data["robot"], categories=ROBOTS),
-            "scenario": pd.Categorical(data["scenario"], categories=SCENARIOS),
+            "robot": pd.Categorical(data["robot"], categories=found["robot"]),
+            "scenario": pd.Categorical(data["scenario"], categories=found["scenario"]),
         }
     )
     for column in ("robot_time_s", "human_idle_ratio", "safety_stops", "human_time_s"):
@@ -248,17 +283,27 @@ def prepare(trials: pd.DataFrame, questionnaire: Questionnaire | None = None) ->
     return out.sort_values(["participant", "robot", "scenario"], ignore_index=True)
 
 
+def factor_levels(prepared: pd.DataFrame) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The robot and scenario levels of a prepared table, reference level first."""
+    return (
+        tuple(prepared["robot"].cat.categories),
+        tuple(prepared["scenario"].cat.categories),
+    )
+
+
 def cube(prepared: pd.DataFrame, column: str) -> np.ndarray:
     """The ``(participants, robot, scenario)`` array of one measure (sorted participants)."""
     values = prepared[column].to_numpy(dtype=float)
     n = prepared["participant"].nunique()
-    return values.reshape(n, len(ROBOTS), len(SCENARIOS))
+    robots, scenarios = factor_levels(prepared)
+    return values.reshape(n, len(robots), len(scenarios))
 
 
 def _descriptives(prepared: pd.DataFrame, column: str) -> tuple[CellSummary, ...]:
     out = []
-    for robot in ROBOTS:
-        for scenario in SCENARIOS:
+    robots, scenarios = factor_levels(prepared)
+    for robot in robots:
+        for scenario in scenarios:
             mask = (prepared["robot"] == robot) & (prepared["scenario"] == scenario)
             x = prepared.loc[mask, column].to_numpy(dtype=float)
             q1, median, q3 = np.quantile(x, [0.25, 0.5, 0.75])
@@ -279,46 +324,56 @@ def _descriptives(prepared: pd.DataFrame, column: str) -> tuple[CellSummary, ...
     return tuple(out)
 
 
-def _wilcoxon_family(values: np.ndarray) -> tuple[WilcoxonResult, ...]:
+def _pairs(levels: tuple[str, ...]) -> list[tuple[int, int]]:
+    """Index pairs ``(later, earlier)``: each level against every level before it."""
+    return [(j, i) for i in range(len(levels)) for j in range(i + 1, len(levels))]
+
+
+def _wilcoxon_family(
+    values: np.ndarray, robots: tuple[str, ...], scenarios: tuple[str, ...]
+) -> tuple[WilcoxonResult, ...]:
     tests = []
-    low_r, high_r = ROBOTS
-    for j, scenario in enumerate(SCENARIOS):
-        tests.append(
-            wilcoxon_signed_rank(
-                values[:, 1, j],
-                values[:, 0, j],
-                comparison=f"{high_r} vs {low_r} ({scenario})",
-                factor="robot",
-                level=scenario,
-                first_label=high_r,
-                second_label=low_r,
+    for j, scenario in enumerate(scenarios):
+        for high, low in _pairs(robots):
+            tests.append(
+                wilcoxon_signed_rank(
+                    values[:, high, j],
+                    values[:, low, j],
+                    comparison=f"{robots[high]} vs {robots[low]} ({scenario})",
+                    factor="robot",
+                    level=scenario,
+                    first_label=robots[high],
+                    second_label=robots[low],
+                )
             )
-        )
-    low_s, high_s = SCENARIOS
-    for i, robot in enumerate(ROBOTS):
-        tests.append(
-            wilcoxon_signed_rank(
-                values[:, i, 1],
-                values[:, i, 0],
-                comparison=f"{high_s} vs {low_s} ({robot})",
-                factor="scenario",
-                level=robot,
-                first_label=high_s,
-                second_label=low_s,
+    for i, robot in enumerate(robots):
+        for high, low in _pairs(scenarios):
+            tests.append(
+                wilcoxon_signed_rank(
+                    values[:, i, high],
+                    values[:, i, low],
+                    comparison=f"{scenarios[high]} vs {scenarios[low]} ({robot})",
+                    factor="scenario",
+                    level=robot,
+                    first_label=scenarios[high],
+                    second_label=scenarios[low],
+                )
             )
-        )
     adjusted = holm([t.p for t in tests])
     return tuple(replace(t, p_holm=p) for t, p in zip(tests, adjusted, strict=True))
 
 
-def _normality(values: np.ndarray, level: float) -> tuple[NormalityCheck, ...]:
+def _normality(
+    values: np.ndarray, robots: tuple[str, ...], scenarios: tuple[str, ...], level: float
+) -> tuple[NormalityCheck, ...]:
     checks = [
         shapiro_wilk(
-            values[:, 1, j] - values[:, 0, j],
-            f"differences {ROBOTS[1]} - {ROBOTS[0]} ({scenario})",
+            values[:, high, j] - values[:, low, j],
+            f"differences {robots[high]} - {robots[low]} ({scenario})",
             level,
         )
-        for j, scenario in enumerate(SCENARIOS)
+        for j, scenario in enumerate(scenarios)
+        for high, low in _pairs(robots)
     ]
     checks.append(shapiro_wilk(rm_residuals(values), "ANOVA residuals", level))
     return tuple(checks)
@@ -414,13 +469,14 @@ def analyze(
         raise SharedTableError(
             f"need at least 3 included participants for the analysis, got {len(participants)}"
         )
+    robots, scenarios = factor_levels(prepared)
     results: dict[str, MeasureResult] = {}
     for measure in measures(q):
         values = cube(prepared, measure.key)
         checks: tuple[NormalityCheck, ...] = ()
         anova = None
         if measure.kind != "ordinal":
-            checks = _normality(values, normality_alpha)
+            checks = _normality(values, robots, scenarios, normality_alpha)
             anova = rm_anova(prepared, measure.key, ("robot", "scenario"), "participant")
         primary, decision, reason = _decide(measure, checks, method, normality_alpha)
         reliability = None
@@ -441,7 +497,7 @@ def analyze(
             reason=reason,
             normality=checks,
             anova=anova,
-            wilcoxon=_wilcoxon_family(values),
+            wilcoxon=_wilcoxon_family(values, robots, scenarios),
             descriptives=_descriptives(prepared, measure.key),
             reliability=reliability,
         )
@@ -454,8 +510,8 @@ def analyze(
                 .astype(float)
                 .mean()
             )
-            for robot in ROBOTS
-            for scenario in SCENARIOS
+            for robot in robots
+            for scenario in scenarios
         }
         per_cell["total"] = float(data[column].astype(float).sum())
         support[column] = per_cell
@@ -468,6 +524,7 @@ def analyze(
         normality_alpha=normality_alpha,
         method=method,
         supportive_actions=support,
+        levels={"robot": robots, "scenario": scenarios},
     )
 
 
@@ -480,6 +537,7 @@ __all__ = [
     "StudyResults",
     "analyze",
     "cube",
+    "factor_levels",
     "measures",
     "prepare",
 ]

@@ -10,14 +10,28 @@ import io
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from sharedtable.study.analysis import ROBOT_LABELS
-from sharedtable.study.schema import ROBOTS, SCENARIOS
+from sharedtable.study.analysis import ROBOT_LABELS, factor_levels
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-COLORS = {"task-oriented": "#9e9e9e", "supportive": "#2b7bba"}
-SCENARIO_COLORS = {"easy": "#8dc58d", "hard": "#d9825b"}
+# same as sharedtable.viz.palette
+TASK_ORIENTED_COLOR = "#4c72b0"  # blue, as the simulation plots (viz.style.MODE_COLORS)
+SUPPORTIVE_COLOR = "#55a868"  # green, as the simulation plots
+
+COLORS = {"task-oriented": TASK_ORIENTED_COLOR, "supportive": SUPPORTIVE_COLOR}
+SCENARIO_COLORS = {"easy": "#f2c57c", "hard": "#c44e52"}
+EXTRA_COLORS = ("#8172b3", "#937860", "#da8bc3", "#8c8c8c", "#ccb974", "#64b5cd")
+"""Colours of levels the paper does not have (a third robot, a ``crossing`` scenario)."""
+
+
+def _colors(levels: Sequence[str], known: dict[str, str]) -> dict[str, str]:
+    extra = iter(EXTRA_COLORS * (1 + len(levels) // len(EXTRA_COLORS)))
+    return {level: known.get(level) or next(extra) for level in levels}
+
+
+def _label(level: str) -> str:
+    return ROBOT_LABELS.get(level, level)
 
 
 def _figure(n_panels: int) -> tuple[Any, list[Any]]:
@@ -40,24 +54,28 @@ def _robot_by_scenario(axis: Any, prepared: pd.DataFrame, column: str, title: st
     """Boxes grouped by scenario, one per robot, as in Fig. 5 and Fig. 6(a)."""
     from matplotlib.patches import Patch
 
+    robots, scenarios = factor_levels(prepared)
+    palette = _colors(robots, COLORS)
+    step = len(robots) + 1
     data, positions, colors = [], [], []
-    for s_index, scenario in enumerate(SCENARIOS):
-        for r_index, robot in enumerate(ROBOTS):
+    for s_index, scenario in enumerate(scenarios):
+        for r_index, robot in enumerate(robots):
             mask = (prepared["robot"] == robot) & (prepared["scenario"] == scenario)
             data.append(prepared.loc[mask, column].to_numpy(dtype=float))
-            positions.append(3 * s_index + r_index + 1)
-            colors.append(COLORS[robot])
+            positions.append(step * s_index + r_index + 1)
+            colors.append(palette[robot])
     boxes = axis.boxplot(data, positions=positions, widths=0.7, patch_artist=True)
     for patch, color in zip(boxes["boxes"], colors, strict=True):
         patch.set_facecolor(color)
     for median in boxes["medians"]:
         median.set_color("black")
+    centre = (len(robots) + 1) / 2
     axis.set_xticks(
-        [1.5 + 3 * k for k in range(len(SCENARIOS))], [s.capitalize() for s in SCENARIOS]
+        [centre + step * k for k in range(len(scenarios))], [s.capitalize() for s in scenarios]
     )
     axis.set_title(title)
     axis.legend(
-        handles=[Patch(facecolor=COLORS[r], label=ROBOT_LABELS[r]) for r in ROBOTS],
+        handles=[Patch(facecolor=palette[r], label=_label(r)) for r in robots],
         loc="best",
         fontsize="small",
     )
@@ -68,14 +86,15 @@ def _by_level(
     prepared: pd.DataFrame,
     columns: Sequence[tuple[str, str]],
     factor: str,
-    levels: Sequence[str],
-    colors: dict[str, str],
-    labels: dict[str, str],
     title: str,
 ) -> None:
     """Boxes grouped by item, one per level of ``factor`` (averaged over the other factor)."""
     from matplotlib.patches import Patch
 
+    robots, scenarios = factor_levels(prepared)
+    levels = robots if factor == "robot" else scenarios
+    colors = _colors(levels, COLORS if factor == "robot" else SCENARIO_COLORS)
+    labels = {lv: _label(lv) if factor == "robot" else lv.capitalize() for lv in levels}
     data, positions, face = [], [], []
     step = len(levels) + 1
     for c_index, (column, _) in enumerate(columns):
@@ -144,9 +163,6 @@ def subjective_figure(prepared: pd.DataFrame, scale_id: str = "proficiency") -> 
         prepared,
         [("i2", "I2 effort (R)"), ("i3", "I3 attention")],
         "scenario",
-        SCENARIOS,
-        SCENARIO_COLORS,
-        {s: s.capitalize() for s in SCENARIOS},
         "(b) Individual measures",
     )
     _by_level(
@@ -154,9 +170,6 @@ def subjective_figure(prepared: pd.DataFrame, scale_id: str = "proficiency") -> 
         prepared,
         [("i4", "I4 safety (R)")],
         "robot",
-        ROBOTS,
-        COLORS,
-        ROBOT_LABELS,
         "(c) Safety perception",
     )
     return _png(figure)

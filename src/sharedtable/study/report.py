@@ -1,17 +1,22 @@
 """The analysis report, as markdown (figures linked) or standalone HTML (figures embedded).
 
 Rendering only: the numbers come from :class:`~sharedtable.study.analysis.StudyResults`.
+:func:`document` lays the report out once as plain-text blocks (headings, paragraphs of styled
+spans, tables, lists); two Jinja2 templates turn the blocks into markdown and HTML. Every piece
+of text passes through an escaping filter in both (user text such as an ``exclusion_reason``
+with a newline and ``# heading`` stays text), HTML by Jinja2's autoescape.
 """
 
 from __future__ import annotations
 
 import base64
-import html
 import math
+import re
 from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 from sharedtable.study.analysis import MeasureResult, StudyResults, p_text
-from sharedtable.study.schema import ROBOTS, SCENARIOS
 
 DF_NOTE = (
     "The paper reports F(3,60) for its two-way repeated-measures ANOVAs. A 2 x 2 "
@@ -26,6 +31,24 @@ FIGURE_CAPTIONS = {
     "(cf. paper Fig. 6).",
     "robot_time.png": "Robot task time (cf. paper Table IV).",
 }
+
+
+@dataclass
+class Block:
+    """One block of the report.
+
+    Attributes:
+        kind: ``heading``, ``paragraph``, ``banner``, ``table``, ``list`` or ``figures``.
+        level: Heading level.
+        spans: ``(style, text)`` pieces of a paragraph or heading; style is ``""``,
+            ``"strong"`` or ``"code"``.
+        rows: Table rows (the first is the header) or list items (one cell each).
+    """
+
+    kind: str
+    level: int = 0
+    spans: list[tuple[str, str]] = field(default_factory=list)
+    rows: list[list[str]] = field(default_factory=list)
 
 
 def _num(value: float | None, digits: int = 3) -> str:
@@ -50,109 +73,191 @@ def _star(p: float | None, alpha: float) -> str:
     return " *" if p is not None and math.isfinite(p) and p < alpha else ""
 
 
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return lines + [""]
+def _text(*spans: tuple[str, str] | str) -> Block:
+    return Block("paragraph", spans=[("", s) if isinstance(s, str) else s for s in spans])
+
+
+def _heading(level: int, *spans: tuple[str, str] | str) -> Block:
+    return Block("heading", level, [("", s) if isinstance(s, str) else s for s in spans])
 
 
 def _headline(result: MeasureResult, alpha: float) -> str:
     """One-cell summary of the primary test of a measure."""
     if result.primary == "anova" and result.anova is not None:
-        parts = [
+        return "; ".join(
             f"{t.source}: F({_df(t.df1)},{_df(t.df2)}) = {_num(t.f, 2)}, {p_text(t.p)}"
             f"{_star(t.p, alpha)}"
             for t in result.anova.terms
-        ]
-        return "; ".join(parts)
-    parts = [
+        )
+    return "; ".join(
         f"{w.factor} ({w.level}): W = {_num(w.statistic, 1)}, {p_text(w.p)}{_star(w.p, alpha)}"
         for w in result.wilcoxon
-    ]
-    return "; ".join(parts)
+    )
 
 
-def _measure_section(result: MeasureResult, alpha: float) -> list[str]:
+def _measure_blocks(result: MeasureResult, alpha: float) -> list[Block]:
     m = result.measure
-    lines = [f"### {m.label} (`{m.key}`)", ""]
-    lines += [
-        f"Primary test: **{'two-way RM ANOVA' if result.primary == 'anova' else 'Wilcoxon'}** "
-        f"({result.decision}). {result.reason[0].upper()}{result.reason[1:]}.",
-        f"The paper used: {'ANOVA' if m.paper_test == 'anova' else 'Wilcoxon signed-rank'}.",
-        "",
+    test = "two-way RM ANOVA" if result.primary == "anova" else "Wilcoxon"
+    blocks = [
+        _heading(3, f"{m.label} (", ("code", m.key), ")"),
+        _text(
+            "Primary test: ",
+            ("strong", test),
+            f" ({result.decision}). {result.reason[0].upper()}{result.reason[1:]}. The paper "
+            f"used: {'ANOVA' if m.paper_test == 'anova' else 'Wilcoxon signed-rank'}.",
+        ),
     ]
     if result.reliability is not None:
         r = result.reliability
         reported = "" if r.reported_alpha is None else f"; paper: {r.reported_alpha:.3f}"
-        lines += [
-            f"Cronbach's alpha = {_num(r.alpha)} (95% cluster-bootstrap CI "
-            f"{_num(r.ci_low)}-{_num(r.ci_high)}, {r.n_boot} resamples of {r.n_clusters} "
-            f"participants, {r.n_observations} questionnaires{reported}).",
-            "",
-        ]
-    lines += _table(
-        ["robot", "scenario", "n", "mean", "SD", "median", "IQR"],
-        [
-            [
-                d.robot,
-                d.scenario,
-                str(d.n),
-                _num(d.mean),
-                _num(d.sd),
-                _num(d.median),
-                f"{_num(d.q1)}-{_num(d.q3)}",
-            ]
-            for d in result.descriptives
-        ],
-    )
+        blocks.append(
+            _text(
+                f"Cronbach's alpha = {_num(r.alpha)} (95% cluster-bootstrap CI "
+                f"{_num(r.ci_low)}-{_num(r.ci_high)}, {r.n_boot} resamples of {r.n_clusters} "
+                f"participants, {r.n_observations} questionnaires{reported})."
+            )
+        )
+    rows = [["robot", "scenario", "n", "mean", "SD", "median", "IQR"]]
+    rows += [
+        [d.robot, d.scenario, str(d.n), _num(d.mean), _num(d.sd), _num(d.median),
+         f"{_num(d.q1)}-{_num(d.q3)}"]
+        for d in result.descriptives
+    ]  # fmt: skip
+    blocks.append(Block("table", rows=rows))
     if result.normality:
-        lines += _table(
-            ["Shapiro-Wilk on", "W", "n", "p", "normal"],
-            [
-                [
-                    c.data,
-                    _num(c.w),
-                    str(c.n),
-                    _p(c.p),
-                    ("yes" if c.normal else "no") + (f" ({c.note})" if c.note else ""),
-                ]
-                for c in result.normality
-            ],
-        )
+        rows = [["Shapiro-Wilk on", "W", "n", "p", "normal"]]
+        rows += [
+            [c.data, _num(c.w), str(c.n), _p(c.p),
+             ("yes" if c.normal else "no") + (f" ({c.note})" if c.note else "")]
+            for c in result.normality
+        ]  # fmt: skip
+        blocks.append(Block("table", rows=rows))
     if result.anova is not None:
-        lines += _table(
-            ["effect", "F", "df1", "df2", "p", "partial eta^2", "generalized eta^2"],
-            [
-                [
-                    t.source,
-                    _num(t.f, 2),
-                    _df(t.df1),
-                    _df(t.df2),
-                    _p(t.p) + _star(t.p, alpha),
-                    _num(t.np2),
-                    _num(t.ng2),
-                ]
-                for t in result.anova.terms
-            ],
+        rows = [["effect", "F", "df1", "df2", "p", "partial eta^2", "generalized eta^2"]]
+        rows += [
+            [t.source, _num(t.f, 2), _df(t.df1), _df(t.df2), _p(t.p) + _star(t.p, alpha),
+             _num(t.np2), _num(t.ng2)]
+            for t in result.anova.terms
+        ]  # fmt: skip
+        blocks.append(Block("table", rows=rows))
+    rows = [["Wilcoxon", "W", "n (non-zero)", "p", "p (Holm)", "rank-biserial r", "median diff"]]
+    rows += [
+        [w.comparison, _num(w.statistic, 1), f"{w.n}/{w.n_pairs}", _p(w.p) + _star(w.p, alpha),
+         _p(w.p_holm), _num(w.rbc), _num(w.median_difference)]
+        for w in result.wilcoxon
+    ]  # fmt: skip
+    blocks.append(Block("table", rows=rows))
+    blocks += [_text(f"Note: {note}.") for note in sorted({w.note for w in result.wilcoxon} - {""})]
+    return blocks
+
+
+def document(results: StudyResults, figures: Mapping[str, str] | None = None) -> list[Block]:
+    """The report as blocks of plain text (see :class:`Block`).
+
+    Args:
+        results: The analysis.
+        figures: Optional ``{file name: link or data URI}`` of the figures.
+    """
+    blocks = [_heading(1, "User-study analysis")]
+    if results.synthetic:
+        blocks.append(
+            Block(
+                "banner",
+                spans=[
+                    ("strong", "SYNTHETIC DATA"),
+                    ("", " - generated by "),
+                    ("code", "sharedtable study example"),
+                    ("", ", not collected in a study. Do not report these numbers as findings."),
+                ],
+            )
         )
-    lines += _table(
-        ["Wilcoxon", "W", "n (non-zero)", "p", "p (Holm)", "rank-biserial r", "median diff"],
-        [
-            [
-                w.comparison,
-                _num(w.statistic, 1),
-                f"{w.n}/{w.n_pairs}",
-                _p(w.p) + _star(w.p, alpha),
-                _p(w.p_holm),
-                _num(w.rbc),
-                _num(w.median_difference),
-            ]
-            for w in result.wilcoxon
-        ],
+    n = len(results.participants)
+    robots = results.levels.get("robot", ())
+    scenarios = results.levels.get("scenario", ())
+    cells = len(robots) * len(scenarios)
+    blocks.append(
+        _text(
+            f"Participants analysed: N = {n} ({cells * n} trials), design {len(robots)} (robot: "
+            f"{', '.join(robots)}) x {len(scenarios)} (scenario: {', '.join(scenarios)}), both "
+            "within subjects."
+        )
     )
-    notes = sorted({w.note for w in result.wilcoxon if w.note})
-    lines += [f"Note: {note}." for note in notes] + ([""] if notes else [])
-    return lines
+    if results.excluded:
+        blocks.append(_text("Excluded participants (column ", ("code", "excluded"), "):"))
+        items = [
+            [" ".join(f"{pid}: {reason or 'no reason given'}".split())]
+            for pid, reason in results.excluded.items()
+        ]
+        blocks.append(Block("list", rows=items))
+    blocks += [
+        _text(
+            f"Significance level {results.alpha} (* marks p below it); normality checks at "
+            f"{results.normality_alpha}; test choice: method ",
+            ("code", results.method),
+            ". Reverse-keyed items are recoded as 6 - x. Wilcoxon W = min(R+, R-) has no degrees "
+            "of freedom: its n is the number of non-zero paired differences; rank-biserial r > 0 "
+            "means the first level is larger. Robot effects are later level - reference level "
+            f"({' - '.join(robots[::-1][:1] + robots[:1])} for the paper's), scenario effects "
+            f"likewise ({' - '.join(scenarios[::-1][:1] + scenarios[:1])}).",
+        ),
+        _text(f"Degrees of freedom: {DF_NOTE}"),
+        _heading(2, "Summary"),
+    ]
+    rows = [["measure", "primary test", "result"]]
+    rows += [
+        [r.measure.label, "RM ANOVA" if r.primary == "anova" else "Wilcoxon",
+         _headline(r, results.alpha)]
+        for r in results.measures.values()
+    ]  # fmt: skip
+    blocks.append(Block("table", rows=rows))
+    if results.supportive_actions:
+        blocks.append(_text("Supportive actions (mean per trial; descriptive only):"))
+        keys = [f"{r}/{s}" for r in robots for s in scenarios]
+        rows = [["agent", *keys, "total"]]
+        rows += [
+            [agent.split("_")[0], *(_num(v[c], 2) for c in keys), _num(v["total"], 0)]
+            for agent, v in results.supportive_actions.items()
+        ]
+        blocks.append(Block("table", rows=rows))
+    if figures:
+        blocks.append(_heading(2, "Figures"))
+        blocks.append(
+            Block("figures", rows=[[FIGURE_CAPTIONS.get(k, k), v] for k, v in figures.items()])
+        )
+    blocks.append(_heading(2, "Measures"))
+    for result in results.measures.values():
+        blocks += _measure_blocks(result, results.alpha)
+    return blocks
+
+
+_MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|#])")
+
+
+def md_escape(text: Any) -> str:
+    """Markdown-safe text: one line, markdown's special characters backslash-escaped."""
+    line = " ".join(str(text).split())
+    return _MD_SPECIAL.sub(r"\\\1", line)
+
+
+def _code(text: Any) -> str:
+    """A markdown code span (backticks inside become quotes; spans cannot escape them)."""
+    return "`" + " ".join(str(text).split()).replace("`", "'") + "`"
+
+
+def _environment(autoescape: bool) -> Any:
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("sharedtable.study", "templates"),
+        autoescape=autoescape,
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        undefined=jinja2.StrictUndefined,
+    )
+    env.filters["md"] = md_escape
+    env.filters["code"] = _code
+    return env
 
 
 def render_markdown(results: StudyResults, figures: Mapping[str, str] | None = None) -> str:
@@ -165,126 +270,9 @@ def render_markdown(results: StudyResults, figures: Mapping[str, str] | None = N
     Returns:
         The markdown text.
     """
-    lines = ["# User-study analysis", ""]
-    if results.synthetic:
-        lines += [
-            "> **SYNTHETIC DATA** - generated by `sharedtable study example`, not collected "
-            "in a study. Do not report these numbers as findings.",
-            "",
-        ]
-    n = len(results.participants)
-    lines += [
-        f"Participants analysed: N = {n} ({4 * n} trials), design 2 (robot: "
-        f"{', '.join(ROBOTS)}) x 2 (scenario: {', '.join(SCENARIOS)}), both within subjects.",
-        "",
-    ]
-    if results.excluded:
-        lines += ["Excluded participants (column `excluded`):", ""]
-        lines += [
-            f"- {pid}: {reason or 'no reason given'}" for pid, reason in results.excluded.items()
-        ]
-        lines += [""]
-    lines += [
-        f"Significance level {results.alpha} (* marks p below it); normality checks at "
-        f"{results.normality_alpha}; test choice: method `{results.method}`. Reverse-keyed "
-        "items are recoded as 6 - x. Wilcoxon W = min(R+, R-) has no degrees of freedom: its n is "
-        "the number of non-zero paired differences; rank-biserial r > 0 means the first level is "
-        "larger. Robot effects are supportive - task-oriented, scenario "
-        "effects hard - easy.",
-        "",
-        f"Degrees of freedom: {DF_NOTE}",
-        "",
-        "## Summary",
-        "",
-    ]
-    lines += _table(
-        ["measure", "primary test", "result"],
-        [
-            [
-                r.measure.label,
-                "RM ANOVA" if r.primary == "anova" else "Wilcoxon",
-                _headline(r, results.alpha),
-            ]
-            for r in results.measures.values()
-        ],
-    )
-    if results.supportive_actions:
-        lines += ["Supportive actions (mean per trial; descriptive only):", ""]
-        cells = [f"{r}/{s}" for r in ROBOTS for s in SCENARIOS]
-        lines += _table(
-            ["agent", *cells, "total"],
-            [
-                [agent.split("_")[0], *(_num(v[c], 2) for c in cells), _num(v["total"], 0)]
-                for agent, v in results.supportive_actions.items()
-            ],
-        )
-    if figures:
-        lines += ["## Figures", ""]
-        for name, path in figures.items():
-            lines += [f"![{FIGURE_CAPTIONS.get(name, name)}]({path})", ""]
-    lines += ["## Measures", ""]
-    for result in results.measures.values():
-        lines += _measure_section(result, results.alpha)
-    return "\n".join(lines).rstrip() + "\n"
-
-
-_STYLE = """
-body { font-family: sans-serif; max-width: 70em; margin: 2em auto; line-height: 1.4; }
-table { border-collapse: collapse; margin: 0.5em 0 1.2em; }
-th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: left; }
-th { background: #f0f0f0; }
-.synthetic { background: #fff3cd; border: 1px solid #e0b000; padding: 0.6em; }
-figure { margin: 1em 0; } img { max-width: 100%; }
-"""
-
-
-def _inline(text: str) -> str:
-    """Escape text and turn **bold** and `code` markdown into HTML."""
-    out = html.escape(text)
-    while out.count("**") >= 2:
-        out = out.replace("**", "<strong>", 1).replace("**", "</strong>", 1)
-    while out.count("`") >= 2:
-        out = out.replace("`", "<code>", 1).replace("`", "</code>", 1)
-    return out
-
-
-def _markdown_to_html(markdown: str) -> list[str]:
-    """Convert the subset of markdown produced by :func:`render_markdown`."""
-    out: list[str] = []
-    table: list[list[str]] = []
-    bullets: list[str] = []
-
-    def flush() -> None:
-        if table:
-            out.append("<table>")
-            out.append("<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in table[0]) + "</tr>")
-            for row in table[2:]:
-                out.append("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in row) + "</tr>")
-            out.append("</table>")
-            table.clear()
-        if bullets:
-            out.append("<ul>" + "".join(f"<li>{_inline(b)}</li>" for b in bullets) + "</ul>")
-            bullets.clear()
-
-    for line in markdown.splitlines():
-        if line.startswith("|"):
-            table.append([cell.strip() for cell in line.strip().strip("|").split("|")])
-            continue
-        if line.startswith("- "):
-            bullets.append(line[2:])
-            continue
-        flush()
-        if not line.strip() or line.startswith("!["):
-            continue
-        if line.startswith("#"):
-            level = len(line) - len(line.lstrip("#"))
-            out.append(f"<h{level}>{_inline(line[level:].strip())}</h{level}>")
-        elif line.startswith("> "):
-            out.append(f'<p class="synthetic">{_inline(line[2:])}</p>')
-        else:
-            out.append(f"<p>{_inline(line)}</p>")
-    flush()
-    return out
+    template = _environment(autoescape=False).get_template("report.md.j2")
+    text = template.render(blocks=document(results, figures))
+    return re.sub(r"\n{3,}", "\n\n", text).rstrip() + "\n"
 
 
 def render_html(results: StudyResults, figures: Mapping[str, bytes] | None = None) -> str:
@@ -297,21 +285,9 @@ def render_html(results: StudyResults, figures: Mapping[str, bytes] | None = Non
     Returns:
         The HTML document.
     """
-    body = _markdown_to_html(render_markdown(results))
-    if figures:
-        insert = body.index("<h2>Measures</h2>") if "<h2>Measures</h2>" in body else len(body)
-        block = ["<h2>Figures</h2>"]
-        for name, png in figures.items():
-            data = base64.b64encode(png).decode("ascii")
-            caption = html.escape(FIGURE_CAPTIONS.get(name, name))
-            block.append(
-                f'<figure><img alt="{caption}" src="data:image/png;base64,{data}">'
-                f"<figcaption>{caption}</figcaption></figure>"
-            )
-        body[insert:insert] = block
-    return (
-        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-        f"<title>User-study analysis</title><style>{_STYLE}</style></head><body>\n"
-        + "\n".join(body)
-        + "\n</body></html>\n"
-    )
+    uris = {
+        name: "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        for name, png in (figures or {}).items()
+    }
+    template = _environment(autoescape=True).get_template("report.html.j2")
+    return template.render(blocks=document(results, uris))
