@@ -9,6 +9,7 @@ from sharedtable.study.questionnaire import (
     load_questionnaire,
     parse_questionnaire,
     render_form,
+    scoring_key,
     to_html,
     to_markdown,
 )
@@ -37,10 +38,14 @@ def test_markdown_form_lists_every_item_without_the_reverse_marks():
     text = to_markdown(q)
     for item in q.items:
         assert item.text in text
-    # The participant must not see which items are reversed; only the experimenter note does.
-    form_part = text.split("---\n")[0]
-    assert "(R)" not in form_part
-    assert "reverse-coding q4, q5" in text
+    # The participant must not see which items are reversed, nor the conditions' names
+    # (issue 12); the scoring key is the experimenter's, apart.
+    assert "(R)" not in text and "reverse" not in text.lower()
+    assert "experimenter" not in text.lower()
+    for name in ("Robot:", "Scenario:", "task-oriented", "supportive"):
+        assert name not in text, name
+    assert "Condition: ____ (a letter" in text
+    assert "reverse-coding q4, q5" in scoring_key(q)
     assert text.count("☐") == 5 * 10
 
 
@@ -48,6 +53,8 @@ def test_html_form_is_a_standalone_page_with_escaped_text():
     q = load_questionnaire()
     page = to_html(q)
     assert page.startswith("<!DOCTYPE html>")
+    assert "experimenter" not in page.lower() and "reverse" not in page.lower()
+    assert "Robot:" not in page and "Scenario:" not in page
     assert page.count("&#9744;") == 5 * 10
     assert "and/or cooperative" in page
     assert render_form(q, "html") == page

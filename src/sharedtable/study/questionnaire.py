@@ -1,13 +1,13 @@
 """The post-trial questionnaire (paper Tables II and III) as data, and its printable form.
 
 The items live in ``sharedtable/data/study/questionnaire.toml``. This module only parses and
-renders them; it imports nothing beyond the standard library so that the CLI can export the
-form without loading pandas.
+renders them; it imports nothing beyond the standard library (and Jinja2 for the HTML form) so
+that the CLI can export the form without loading pandas. Participant-facing forms never name a
+condition nor mark the reverse-keyed items.
 """
 
 from __future__ import annotations
 
-import html
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -203,22 +203,26 @@ def _scale_header(q: Questionnaire) -> list[str]:
     return [str(point) for point in range(1, q.points + 1)]
 
 
+PARTICIPANT_FIELDS = "Participant code: ________  Trial: ____  Condition: ____ (a letter, e.g. A)"
+"""The header blanks of the printable form: conditions are coded, never named."""
+
+
 def to_markdown(q: Questionnaire, participant_fields: bool = True) -> str:
-    """Render the questionnaire as a printable markdown form.
+    """Render the questionnaire as a printable markdown form (what the participant sees).
+
+    Nothing on it names a condition or marks a reverse-keyed item; the scoring instructions
+    are in :func:`scoring_key`, for the experimenter.
 
     Args:
         q: The questionnaire.
-        participant_fields: Add blanks for participant, robot, scenario and trial.
+        participant_fields: Add blanks for the participant code, trial and condition letter.
 
     Returns:
         The markdown text.
     """
     lines = [f"# {q.title}", ""]
     if participant_fields:
-        lines += [
-            "Participant: ________  Trial: ____  Robot: ________________  Scenario: ________",
-            "",
-        ]
+        lines += [PARTICIPANT_FIELDS, ""]
     if q.instructions:
         lines += [q.instructions, ""]
     anchors = ", ".join(f"{i} = {a}" for i, a in enumerate(q.scale_anchors, start=1))
@@ -240,90 +244,51 @@ def to_markdown(q: Questionnaire, participant_fields: bool = True) -> str:
             cells[0] = f"☐ {low}"
             cells[-1] = f"☐ {high}"
         lines += [f"| {item.label} | {item.text} | " + " | ".join(cells) + " |"]
-    lines += [
-        "",
-        "---",
-        "",
-        "*For the experimenter (not shown to participants):* "
-        + f"{q.scale_name} = mean of Part A after reverse-coding "
-        + ", ".join(f"{i.id}" for i in q.scale_items if i.reversed)
+    return "\n".join(lines) + "\n"
+
+
+def scoring_key(q: Questionnaire) -> str:
+    """The experimenter's scoring key (never printed on the participant's form).
+
+    Returns:
+        One paragraph of markdown: the scale score and the reverse-keyed items.
+    """
+    return (
+        f"Scoring key (for the experimenter): {q.scale_name} = mean of Part A after "
+        "reverse-coding "
+        + ", ".join(i.id for i in q.scale_items if i.reversed)
         + f" as {q.points + 1} - x; reverse-keyed individual items: "
         + ", ".join(i.label for i in q.individual_items if i.reversed)
-        + ".",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-_HTML_STYLE = """
-body { font-family: sans-serif; max-width: 60em; margin: 2em auto; }
-table { border-collapse: collapse; width: 100%; margin-bottom: 1.5em; }
-th, td { border: 1px solid #888; padding: 0.4em; }
-td.box { text-align: center; width: 5em; font-size: 0.9em; }
-.fields { margin-bottom: 1em; }
-.note { font-size: 0.85em; color: #555; }
-@media print { .note { display: none; } }
-"""
+        + ".\n"
+    )
 
 
 def to_html(q: Questionnaire, participant_fields: bool = True) -> str:
-    """Render the questionnaire as a standalone printable HTML page.
+    """Render the questionnaire as a standalone printable HTML page (Jinja2, autoescaped).
 
     Args:
         q: The questionnaire.
-        participant_fields: Add blanks for participant, robot, scenario and trial.
+        participant_fields: Add blanks for the participant code, trial and condition letter.
 
     Returns:
         The HTML document.
     """
-    esc = html.escape
-    out = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f"<title>{esc(q.title)}</title><style>{_HTML_STYLE}</style></head><body>",
-        f"<h1>{esc(q.title)}</h1>",
-    ]
-    if participant_fields:
-        out.append(
-            '<p class="fields">Participant: ________ &nbsp; Trial: ____ &nbsp; '
-            "Robot: ________________ &nbsp; Scenario: ________</p>"
-        )
-    if q.instructions:
-        out.append(f"<p>{esc(q.instructions)}</p>")
-    header = "".join(
-        f"<th>{point}<br><small>{esc(anchor)}</small></th>"
-        for point, anchor in zip(_scale_header(q), q.scale_anchors or ("",) * q.points, strict=True)
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("sharedtable.study", "templates"),
+        autoescape=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        undefined=jinja2.StrictUndefined,
     )
-    out.append(f"<h2>Part A: {esc(q.scale_name.lower())}</h2>")
-    out.append(f"<table><tr><th>#</th><th>Statement</th>{header}</tr>")
-    for number, item in enumerate(q.scale_items, start=1):
-        boxes = "".join('<td class="box">&#9744;</td>' for _ in range(q.points))
-        out.append(f"<tr><td>{number}</td><td>{esc(item.text)}</td>{boxes}</tr>")
-    out.append("</table>")
-    out.append("<h2>Part B: individual questions</h2>")
-    plain = "".join(f"<th>{point}</th>" for point in _scale_header(q))
-    out.append(f"<table><tr><th>#</th><th>Question</th>{plain}</tr>")
-    for item in q.individual_items:
-        cells = ["&#9744;"] * q.points
-        if item.anchors:
-            cells[0] = f"&#9744;<br><small>{esc(item.anchors[0])}</small>"
-            cells[-1] = f"&#9744;<br><small>{esc(item.anchors[-1])}</small>"
-        boxes = "".join(f'<td class="box">{cell}</td>' for cell in cells)
-        out.append(f"<tr><td>{esc(item.label)}</td><td>{esc(item.text)}</td>{boxes}</tr>")
-    out.append("</table>")
-    reversed_scale = ", ".join(i.id for i in q.scale_items if i.reversed)
-    reversed_individual = ", ".join(i.label for i in q.individual_items if i.reversed)
-    out.append(
-        f'<p class="note">For the experimenter: {esc(q.scale_name)} = mean of Part A after '
-        f"reverse-coding {esc(reversed_scale)} as {q.points + 1} - x; reverse-keyed individual "
-        f"items: {esc(reversed_individual)}.</p>"
+    return env.get_template("form.html.j2").render(
+        q=q, fields=PARTICIPANT_FIELDS if participant_fields else ""
     )
-    out.append("</body></html>")
-    return "\n".join(out) + "\n"
 
 
 def render_form(q: Questionnaire, fmt: str) -> str:
-    """Render the form in ``fmt`` (``md`` or ``html``).
+    """Render the participant's form in ``fmt`` (``md`` or ``html``).
 
     Raises:
         SharedTableError: For an unknown format.
