@@ -274,13 +274,18 @@ def _check_design(
     """Every included participant has every robot x scenario condition; return the levels."""
     rows = [p for p in range(len(excluded)) if not excluded[p]]
     participants = parsed["participant"]
+    if not rows:  # everyone excluded (e.g. a study in progress): nothing to check
+        return {
+            factor: _ordered(parsed[factor], default)
+            for factor, default in zip(FACTORS, (ROBOTS, SCENARIOS), strict=True)
+        }
     found = {
         factor: _ordered((parsed[factor][p] for p in rows), default)
         for factor, default in zip(FACTORS, (ROBOTS, SCENARIOS), strict=True)
     }
     people = sorted({participants[p] for p in rows})
     for factor, levels in found.items():
-        if rows and len(levels) < 2:
+        if len(levels) < 2:
             raise SharedTableError(
                 f"{source}: column {factor!r} has one level ({levels[0]!r}) among included "
                 "participants; a within-subject factor needs at least 2"

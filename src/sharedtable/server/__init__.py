@@ -1,0 +1,15 @@
+"""The study server (issue 15): a web app over a database for running the user study.
+
+Needs the ``server`` extra (FastAPI, SQLAlchemy, Alembic, psycopg, uvicorn). Nothing heavy is
+imported here; ``sharedtable study serve`` imports :mod:`sharedtable.server.app` when it runs.
+
+* :mod:`~sharedtable.server.db` - engine from a URL (SQLite file or PostgreSQL), sessions;
+* :mod:`~sharedtable.server.models` - the tables (studies, participants, trials, responses);
+* :mod:`~sharedtable.server.migrate` - Alembic migrations, run at start and by ``study upgrade``;
+* :mod:`~sharedtable.server.studies` - studies, participants, pseudonymous codes, schedules;
+* :mod:`~sharedtable.server.trials` - recording a trial's measures, done / excluded;
+* :mod:`~sharedtable.server.responses` - consent, demographics, questionnaire answers;
+* :mod:`~sharedtable.server.export` - the trial log (the schema ``analyze`` reads);
+* :mod:`~sharedtable.server.app` - the ASGI app: :mod:`~sharedtable.server.api` (JSON),
+  :mod:`~sharedtable.server.experimenter` and :mod:`~sharedtable.server.participant` (pages).
+"""

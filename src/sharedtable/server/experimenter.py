@@ -1,0 +1,223 @@
+"""The experimenter's pages: studies, participants, progress, trials, export, the report.
+
+These pages name the conditions (the experimenter runs the robot); the participant's pages
+never do. Every form posts, commits, and redirects back (303), so a reload never resubmits.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from fastapi import APIRouter, Form, Request
+from fastapi.responses import HTMLResponse, RedirectResponse
+from pydantic import ValidationError
+from sqlalchemy import select
+
+from sharedtable.errors import SharedTableError
+from sharedtable.server.app import render
+from sharedtable.server.db import transaction
+from sharedtable.server.export import export_frame
+from sharedtable.server.models import Study
+from sharedtable.server.studies import (
+    NotFound,
+    add_participant,
+    create_study,
+    participant_by_id,
+    study_design,
+)
+from sharedtable.server.trials import Measures, exclude_trial, mark_done, record_measures
+from sharedtable.study.design import PAPER_DESIGN, SCHEMES, Design, block_size
+from sharedtable.study.schema import MEASURE_COLUMNS
+
+router = APIRouter(prefix="/experimenter", include_in_schema=False)
+
+
+def _back(url: str) -> RedirectResponse:
+    return RedirectResponse(url, status_code=303)
+
+
+def _study(session, study_id: int) -> Study:  # noqa: ANN001 - a Session
+    study = session.get(Study, study_id)
+    if study is None:
+        raise NotFound(f"no study with id {study_id}")
+    return study
+
+
+def _levels(text: str) -> tuple[str, ...]:
+    return tuple(part.strip() for part in text.split(",") if part.strip())
+
+
+@router.get("", response_class=HTMLResponse)
+def index(request: Request) -> HTMLResponse:
+    """Every study, and the form to create one."""
+    with transaction(request.app.state.sessions) as session:
+        studies = session.scalars(select(Study).order_by(Study.id)).all()
+        rows = [(s.id, s.name, s.scheme, len(s.participants)) for s in studies]
+    return render(
+        request, "experimenter_index.html", studies=rows, schemes=SCHEMES, design=PAPER_DESIGN
+    )
+
+
+@router.post("/studies")
+def new_study(
+    request: Request,
+    name: Annotated[str, Form()],
+    scheme: Annotated[str, Form()] = "balanced-latin-square",
+    robots: Annotated[str, Form()] = ", ".join(PAPER_DESIGN.robots),
+    scenarios: Annotated[str, Form()] = ", ".join(PAPER_DESIGN.scenarios),
+) -> RedirectResponse:
+    """Create a study."""
+    design = Design(_levels(robots), _levels(scenarios))
+    with transaction(request.app.state.sessions) as session:
+        study = create_study(session, name, design, scheme, np.random.default_rng())
+        study_id = study.id
+    return _back(f"/experimenter/studies/{study_id}")
+
+
+@router.get("/studies/{study_id}", response_class=HTMLResponse)
+def study_page(request: Request, study_id: int) -> HTMLResponse:
+    """A study's design, letters and every participant's progress."""
+    with transaction(request.app.state.sessions) as session:
+        study = _study(session, study_id)
+        design = study_design(study)
+        people = [
+            {
+                "id": p.id,
+                "code": p.code,
+                "position": p.position + 1,
+                "consented": p.consented_at is not None,
+                "demographics": p.demographics is not None,
+                "trials": [
+                    {
+                        "letter": t.letter,
+                        "status": t.status,
+                        "measures": t.has_measures,
+                        "answered": t.response is not None,
+                    }
+                    for t in p.trials
+                ],
+            }
+            for p in study.participants
+        ]
+        letters = sorted(study.design["letters"].items(), key=lambda kv: kv[1])
+        context = {
+            "study": {"id": study.id, "name": study.name, "scheme": study.scheme},
+            "scheme_text": SCHEMES[study.scheme],
+            "block": block_size(design, study.scheme),
+            "letters": letters,
+            "participants": people,
+        }
+    return render(request, "experimenter_study.html", **context)
+
+
+@router.post("/studies/{study_id}/participants")
+def new_participant(request: Request, study_id: int) -> RedirectResponse:
+    """Enrol the next participant."""
+    with transaction(request.app.state.sessions) as session:
+        participant = add_participant(session, _study(session, study_id))
+        pid = participant.id
+    return _back(f"/experimenter/participants/{pid}")
+
+
+def _participant_context(session, participant_id: int) -> dict:  # noqa: ANN001 - a Session
+    p = participant_by_id(session, participant_id)
+    return {
+        "participant": {
+            "id": p.id,
+            "code": p.code,
+            "position": p.position + 1,
+            "study_id": p.study_id,
+            "study": p.study.name,
+            "consented": p.consented_at is not None,
+            "demographics": p.demographics is not None,
+        },
+        "trials": [
+            {
+                "k": t.position,
+                "robot": t.robot,
+                "scenario": t.scenario,
+                "letter": t.letter,
+                "status": t.status,
+                "reason": t.exclusion_reason,
+                "source": t.source,
+                "measures": {m: getattr(t, m) for m in MEASURE_COLUMNS} if t.has_measures else None,
+                "answered": t.response is not None,
+            }
+            for t in p.trials
+        ],
+        "measure_names": MEASURE_COLUMNS,
+    }
+
+
+@router.get("/participants/{participant_id}", response_class=HTMLResponse)
+def participant_page(request: Request, participant_id: int) -> HTMLResponse:
+    """One participant's schedule, with forms to record, finish or exclude each trial."""
+    with transaction(request.app.state.sessions) as session:
+        context = _participant_context(session, participant_id)
+    return render(request, "experimenter_participant.html", **context)
+
+
+@router.post("/participants/{participant_id}/trials/{k}/measures", response_model=None)
+async def measures_form(request: Request, participant_id: int, k: int) -> object:
+    """Record a trial's measures typed in by the experimenter."""
+    form = await request.form()
+    values = {m: str(form.get(m, "")).strip() for m in MEASURE_COLUMNS}
+    try:
+        measures = Measures.model_validate(
+            {m: (int(v) if v.lstrip("-").isdigit() else v) for m, v in values.items()},
+            strict=False,
+        )
+    except ValidationError as exc:
+        problems = "; ".join(f"{e['loc'][0]}: {e['msg']}" for e in exc.errors())
+        with transaction(request.app.state.sessions) as session:
+            context = _participant_context(session, participant_id)
+        return render(
+            request,
+            "experimenter_participant.html",
+            422,
+            **context,
+            error=f"trial {k + 1}: {problems}; nothing was stored",
+            entered={"k": k, **values},
+        )
+    with transaction(request.app.state.sessions) as session:
+        record_measures(session, participant_by_id(session, participant_id), k, measures,
+                        source="experimenter")  # fmt: skip
+    return _back(f"/experimenter/participants/{participant_id}")
+
+
+@router.post("/participants/{participant_id}/trials/{k}/done")
+def done_form(request: Request, participant_id: int, k: int) -> RedirectResponse:
+    """Mark a trial done (its measures follow later)."""
+    with transaction(request.app.state.sessions) as session:
+        mark_done(session, participant_by_id(session, participant_id), k)
+    return _back(f"/experimenter/participants/{participant_id}")
+
+
+@router.post("/participants/{participant_id}/trials/{k}/exclude")
+def exclude_form(
+    request: Request, participant_id: int, k: int, reason: Annotated[str, Form()] = ""
+) -> RedirectResponse:
+    """Exclude a trial with a reason."""
+    with transaction(request.app.state.sessions) as session:
+        exclude_trial(session, participant_by_id(session, participant_id), k, reason)
+    return _back(f"/experimenter/participants/{participant_id}")
+
+
+@router.get("/studies/{study_id}/report", response_class=HTMLResponse)
+def report(request: Request, study_id: int) -> HTMLResponse:
+    """The analysis report of the complete participants (as ``sharedtable analyze``)."""
+    from sharedtable.study.analysis import analyze, prepare
+    from sharedtable.study.plots import all_figures
+    from sharedtable.study.questionnaire import load_questionnaire
+    from sharedtable.study.report import render_html
+
+    with transaction(request.app.state.sessions) as session:
+        study = _study(session, study_id)
+        trials = export_frame(session, study)
+        name = study.name
+    if trials.empty:
+        raise SharedTableError(f"study {name!r} has no participants yet: nothing to analyse")
+    results = analyze(trials, rng=np.random.default_rng(0))
+    figures = all_figures(prepare(trials), load_questionnaire().scale_id)
+    return HTMLResponse(render_html(results, figures))

@@ -1,0 +1,158 @@
+"""The participant's pages (a phone or a lab tablet): consent, demographics, questionnaires.
+
+Nothing here names a condition: a trial is "Trial 2 of 4 (condition B)"; the templates get
+only the letter. Reverse-keyed items are not marked. Each page is one form of labelled radio
+groups (a ``fieldset`` and ``legend`` per question), usable with the keyboard alone; every
+answer is required, checked in the browser and again here. The page for the next trial waits
+until the experimenter has finished the trial (it reloads itself every few seconds).
+"""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, RedirectResponse
+from pydantic import ValidationError
+
+from sharedtable.server.app import render
+from sharedtable.server.db import transaction
+from sharedtable.server.models import ITEMS
+from sharedtable.server.responses import (
+    GENDERS,
+    HANDS,
+    Answers,
+    DemographicAnswers,
+    check_token,
+    consent,
+    form_token,
+    next_trial,
+    record_demographics,
+    submit_answers,
+)
+from sharedtable.server.studies import NotFound, participant_by_code
+from sharedtable.server.trials import trial_at
+from sharedtable.study.questionnaire import load_questionnaire
+
+router = APIRouter(prefix="/participant", include_in_schema=False)
+WAIT_REFRESH_S = 5
+
+
+def _participant(session, code: str):  # noqa: ANN001, ANN202 - Session, Participant
+    participant = participant_by_code(session, code)
+    if participant is None:
+        raise NotFound("unknown participant code; please ask the experimenter for yours")
+    return participant
+
+
+def _questionnaire_context(participant, trial, answers=None, missing=()) -> dict:  # noqa: ANN001
+    q = load_questionnaire()
+    return {
+        "code": participant.code,
+        "trial_number": trial.position + 1,
+        "trials": len(participant.trials),
+        "letter": trial.letter,
+        "k": trial.position,
+        "token": form_token(participant, f"trial-{trial.position}"),
+        "q": q,
+        "answers": answers or {},
+        "missing": list(missing),
+        "numbers": {item.id: n for n, item in enumerate(q.items, start=1)},
+    }
+
+
+@router.get("/{code}", response_class=HTMLResponse)
+def page(request: Request, code: str) -> HTMLResponse:
+    """Whatever the participant has to do next."""
+    with transaction(request.app.state.sessions) as session:
+        p = _participant(session, code)
+        if p.consented_at is None:
+            return render(request, "participant_consent.html", code=p.code)
+        if p.demographics is None:
+            return render(
+                request,
+                "participant_demographics.html",
+                code=p.code,
+                token=form_token(p, "demographics"),
+                genders=GENDERS,
+                hands=HANDS,
+                values={},
+                error="",
+            )
+        trial = next_trial(p)
+        if trial is None:
+            return render(request, "participant_done.html", code=p.code)
+        if trial.status != "done":
+            return render(
+                request,
+                "participant_wait.html",
+                code=p.code,
+                trial_number=trial.position + 1,
+                trials=len(p.trials),
+                letter=trial.letter,
+                refresh=WAIT_REFRESH_S,
+            )
+        context = _questionnaire_context(p, trial)
+    return render(request, "participant_questionnaire.html", **context)
+
+
+@router.post("/{code}/consent")
+async def give_consent(request: Request, code: str) -> RedirectResponse:
+    """Record consent (the box must be ticked)."""
+    form = await request.form()
+    with transaction(request.app.state.sessions) as session:
+        p = _participant(session, code)
+        if form.get("agree") != "yes":
+            return render(
+                request,
+                "participant_consent.html",
+                422,
+                code=p.code,
+                error="Please tick the box to say you agree, or tell the experimenter.",
+            )
+        consent(session, p)
+    return RedirectResponse(f"/participant/{p.code}", status_code=303)
+
+
+@router.post("/{code}/demographics")
+async def demographics(request: Request, code: str) -> RedirectResponse:
+    """Store the demographic survey."""
+    form = await request.form()
+    values = {k: str(form.get(k, "")).strip() for k in DemographicAnswers.model_fields}
+    with transaction(request.app.state.sessions) as session:
+        p = _participant(session, code)
+        check_token(p, "demographics", str(form.get("token", "")))
+        try:
+            answers = DemographicAnswers.model_validate(
+                {k: int(v) if v.isdigit() else v for k, v in values.items()}
+            )
+        except ValidationError as exc:
+            fields = sorted({str(e["loc"][0]).replace("_", " ") for e in exc.errors()})
+            return render(
+                request,
+                "participant_demographics.html",
+                422,
+                code=p.code,
+                token=form_token(p, "demographics"),
+                genders=GENDERS,
+                hands=HANDS,
+                values=values,
+                error="Please answer: " + ", ".join(fields) + ". Nothing was saved yet.",
+            )
+        record_demographics(session, p, answers)
+    return RedirectResponse(f"/participant/{p.code}", status_code=303)
+
+
+@router.post("/{code}/trials/{k}")
+async def questionnaire(request: Request, code: str, k: int) -> RedirectResponse:
+    """Store a trial's questionnaire: all ten answers, each 1-5, or nothing."""
+    form = await request.form()
+    raw = {item: str(form.get(item, "")).strip() for item in ITEMS}
+    with transaction(request.app.state.sessions) as session:
+        p = _participant(session, code)
+        check_token(p, f"trial-{k}", str(form.get("token", "")))
+        trial = trial_at(p, k)
+        missing = [i for i, v in raw.items() if v not in {"1", "2", "3", "4", "5"}]
+        if missing:
+            context = _questionnaire_context(p, trial, raw, missing)
+            return render(request, "participant_questionnaire.html", 422, **context)
+        submit_answers(session, p, k, Answers(**{i: int(v) for i, v in raw.items()}))
+    return RedirectResponse(f"/participant/{p.code}", status_code=303)

@@ -1,0 +1,162 @@
+"""Studies and participants: design, counterbalanced schedules, pseudonymous codes.
+
+A study fixes a :class:`~sharedtable.study.design.Design` and a counterbalancing scheme; each
+condition gets a neutral letter (A, B, ...) in a seeded random order, which is all a participant
+ever sees of it. A new participant takes the next position of the scheme, so the orders stay
+balanced however many participants are added, and gets a random code (their pseudonym and the
+key to their pages).
+"""
+
+from __future__ import annotations
+
+import secrets
+from typing import Any
+
+import numpy as np
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from sharedtable.errors import SharedTableError
+from sharedtable.server.models import Participant, Study, Trial
+from sharedtable.study.design import PAPER_DESIGN, SCHEMES, Design, condition_letters, schedule
+
+DEFAULT_STUDY = "default"
+DEFAULT_SCHEME = "balanced-latin-square"
+CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: read aloud and typed safely
+CODE_LENGTH = 6
+
+
+class NotFound(SharedTableError):
+    """No such study, participant or trial (HTTP 404)."""
+
+
+def _key(robot: str, scenario: str) -> str:
+    return f"{robot}/{scenario}"
+
+
+def create_study(
+    session: Session,
+    name: str,
+    design: Design = PAPER_DESIGN,
+    scheme: str = DEFAULT_SCHEME,
+    rng: np.random.Generator | None = None,
+) -> Study:
+    """Create a study; condition letters are assigned in an order drawn from ``rng``.
+
+    Raises:
+        SharedTableError: For an empty or taken name, or an unknown scheme.
+    """
+    name = name.strip()
+    if not name or len(name) > 200:
+        raise SharedTableError("a study needs a name of 1 to 200 characters")
+    if scheme not in SCHEMES:
+        raise SharedTableError(f"unknown counterbalancing scheme {scheme!r}; use {list(SCHEMES)}")
+    if session.scalar(select(Study).where(Study.name == name)) is not None:
+        raise SharedTableError(f"a study named {name!r} already exists")
+    generator = rng if rng is not None else np.random.default_rng()
+    conditions = design.conditions
+    order = generator.permutation(len(conditions))
+    letters = condition_letters(len(conditions))
+    codes = {
+        _key(c.robot, c.scenario): letters[int(k)] for c, k in zip(conditions, order, strict=True)
+    }
+    study = Study(
+        name=name,
+        design={**design.to_dict(), "letters": codes},
+        scheme=scheme,
+        secret=secrets.token_hex(32),
+    )
+    session.add(study)
+    session.flush()
+    return study
+
+
+def study_design(study: Study) -> Design:
+    """The study's design."""
+    return Design.from_dict(study.design)
+
+
+def letter_of(study: Study, robot: str, scenario: str) -> str:
+    """The neutral letter of a condition in this study."""
+    return str(study.design["letters"][_key(robot, scenario)])
+
+
+def get_study(session: Session, name: str | None = None) -> Study:
+    """The study named ``name``, or the default one (created with the paper's design).
+
+    Raises:
+        SharedTableError: If ``name`` names no study.
+    """
+    target = name or DEFAULT_STUDY
+    study = session.scalar(select(Study).where(Study.name == target))
+    if study is not None:
+        return study
+    if name is not None and name != DEFAULT_STUDY:
+        raise NotFound(f"no study named {name!r}")
+    return create_study(session, DEFAULT_STUDY)
+
+
+def new_code() -> str:
+    """A random participant code (``secrets``: the code is also the key to their page)."""
+    return "".join(secrets.choice(CODE_ALPHABET) for _ in range(CODE_LENGTH))
+
+
+def add_participant(session: Session, study: Study) -> Participant:
+    """Add the next participant: next counterbalancing position, a fresh code, its trials.
+
+    Raises:
+        SharedTableError: If no free code is found (practically impossible).
+    """
+    position = session.scalar(
+        select(func.coalesce(func.max(Participant.position) + 1, 0)).where(
+            Participant.study_id == study.id
+        )
+    )
+    design = study_design(study)
+    for _ in range(20):
+        code = new_code()
+        if session.scalar(select(Participant.id).where(Participant.code == code)) is None:
+            break
+    else:  # pragma: no cover - 32^6 codes
+        raise SharedTableError("could not draw a free participant code")
+    participant = Participant(study=study, code=code, position=int(position))
+    for k, condition in enumerate(schedule(design, study.scheme, int(position))):
+        participant.trials.append(
+            Trial(
+                position=k,
+                robot=condition.robot,
+                scenario=condition.scenario,
+                letter=letter_of(study, condition.robot, condition.scenario),
+                status="scheduled",
+            )
+        )
+    session.add(participant)
+    try:
+        with session.begin_nested():
+            session.flush()
+    except IntegrityError as exc:  # two requests took the same position at once
+        raise SharedTableError("another participant was added at the same time; retry") from exc
+    return participant
+
+
+def participant_by_id(session: Session, participant_id: int) -> Participant:
+    """The participant with this id.
+
+    Raises:
+        SharedTableError: If there is none.
+    """
+    participant = session.get(Participant, participant_id)
+    if participant is None:
+        raise NotFound(f"no participant with id {participant_id}")
+    return participant
+
+
+def participant_by_code(session: Session, code: str) -> Participant | None:
+    """The participant with this code (codes are matched case-insensitively)."""
+    return session.scalar(select(Participant).where(Participant.code == code.strip().upper()))
+
+
+def schedule_of(participant: Participant) -> list[dict[str, Any]]:
+    """The schedule in trial order: ``[{"robot": ..., "scenario": ...}, ...]``."""
+    return [{"robot": t.robot, "scenario": t.scenario} for t in participant.trials]
