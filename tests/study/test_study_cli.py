@@ -264,3 +264,71 @@ def test_importing_the_cli_and_light_study_modules_stays_light():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == ""
+
+
+def _one_error_line(capsys, fragment):
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and fragment in err, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_negative_seed_is_one_error_line(example_csv, tmp_path, capsys):
+    # Issue 11: a negative --seed gave numpy's traceback.
+    assert run(["study", "example", "--seed", "-1", "-o", str(tmp_path / "x.csv")]) == 2
+    _one_error_line(capsys, "--seed must be an integer >= 0, got -1")
+    assert not (tmp_path / "x.csv").exists()
+    assert run(["analyze", str(example_csv), "--seed", "-3"]) == 2
+    _one_error_line(capsys, "--seed must be an integer >= 0, got -3")
+
+
+def test_bad_output_paths_are_one_error_line_and_change_nothing(example_csv, tmp_path, capsys):
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    existing = tmp_path / "existing.csv"
+    existing.write_text("keep me", encoding="utf-8")
+    cases = [
+        (["study", "example", "-o", str(tmp_path / "missing" / "x.csv")], "does not exist"),
+        (["study", "example", "-o", str(folder)], "is a folder; expected a file name"),
+        (["study", "example", "-o", str(existing)], "already exists; use --force"),
+        (["study", "form", "-o", str(folder)], "is a folder"),
+        (["study", "form", "-o", str(tmp_path / "no" / "form.md")], "does not exist"),
+        (["analyze", str(example_csv), "-o", str(existing)], "is a file; expected a folder"),
+        (["analyze", str(example_csv), "-o", str(tmp_path / "no" / "report")], "does not exist"),
+        (["analyze", str(folder)], "unsupported file type"),
+    ]
+    for argv, fragment in cases:
+        assert run(argv) == 2, argv
+        _one_error_line(capsys, fragment)
+    assert existing.read_text(encoding="utf-8") == "keep me"
+    assert list(folder.iterdir()) == []
+
+
+def test_out_is_the_option_and_output_a_hidden_alias(tmp_path, capsys):
+    # Issue 12: one convention, -o/--out; the old --output still works but is not listed.
+    assert run(["study", "example", "--out", str(tmp_path / "a.csv"), "--seed", "2"]) == 0
+    assert run(["study", "example", "--output", str(tmp_path / "b.csv"), "--seed", "2"]) == 0
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    assert run(["study", "form", "--output", str(tmp_path / "f.md")]) == 0
+    capsys.readouterr()
+    for command in (["study", "example", "--help"], ["study", "form", "--help"]):
+        assert run(command) == 0
+        out = capsys.readouterr().out
+        assert "--out" in out and "--output" not in out
+    both = ["study", "form", "-o", str(tmp_path / "g.md"), "--output", str(tmp_path / "h.md")]
+    assert run(both) == 2
+    _one_error_line(capsys, "give the output once")
+
+
+def test_form_key_is_for_the_experimenter(capsys):
+    assert run(["study", "form", "--key"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("Scoring key (for the experimenter)") and "q4, q5" in out
+
+
+def test_power_command(capsys):
+    assert run(["study", "power", "--datasets", "40", "--seed", "1", "--json"]) == 0
+    rows = {r["effect"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["Robot time: robot"]["power"] == 1.0
+    assert all(r["low"] <= r["power"] <= r["high"] for r in rows.values())
+    assert run(["study", "power", "--datasets", "40", "--participants", "2"]) == 2
+    _one_error_line(capsys, "at least 3 participants")

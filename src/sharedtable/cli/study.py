@@ -1,7 +1,9 @@
-"""CLI commands of the user-study toolkit: ``analyze``, ``study example``, ``study form``.
+"""CLI of the user study: ``analyze`` and ``study example|form|power|serve|export|upgrade``.
 
-Only typer and the standard library are imported here; pandas, scipy, pingouin and matplotlib
-are imported inside the command functions so that ``sharedtable --help`` stays fast.
+Only typer and the standard library are imported here; pandas, scipy, pingouin, matplotlib,
+FastAPI and SQLAlchemy are imported inside the command functions so that ``sharedtable --help``
+stays fast. Output options are ``-o/--out`` (``--output`` is kept as a hidden alias); every
+output path is checked before any work.
 """
 
 from __future__ import annotations
@@ -15,19 +17,32 @@ import typer
 from sharedtable.cli import app, fail
 
 study_app = typer.Typer(
-    help="User study: synthetic trial logs and the printable questionnaire.",
+    help="User study: the study server, synthetic trial logs, the questionnaire, power.",
     no_args_is_help=True,
 )
 app.add_typer(study_app, name="study")
 
 REPORT_FILES = ("report.md", "report.html", "results.json")
+FIGURE_FILES = ("fig5_objective.png", "fig6_subjective.png", "robot_time.png")
+DB_HELP = "Database: sqlite:///FILE (or a path), or postgresql://USER:PASS@HOST/DB."
+
+OutOption = Annotated[Path | None, typer.Option("--out", "-o", metavar="FILE")]
+OutputAlias = Annotated[Path | None, typer.Option("--output", hidden=True)]
+SeedOption = Annotated[int, typer.Option(metavar="N", help="Seed (an integer >= 0).")]
+ForceOption = Annotated[bool, typer.Option("--force", help="Overwrite existing files.")]
 
 
-def _write_text(path: Path, text: str, force: bool) -> None:
-    if path.exists() and not force:
-        raise fail(f"{path} already exists; use --force to overwrite it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
+def _out(out: Path | None, alias: Path | None) -> Path | None:
+    """The output path from ``-o/--out`` or the old ``--output``."""
+    if out is not None and alias is not None:
+        raise fail("give the output once, with -o/--out")
+    return out if out is not None else alias
+
+
+def _seed(seed: int) -> int:
+    if seed < 0:
+        raise fail(f"--seed must be an integer >= 0, got {seed}")
+    return seed
 
 
 @app.command()
@@ -35,8 +50,11 @@ def analyze(
     data: Annotated[Path, typer.Argument(help="Trial log, .csv or .parquet (see docs/study.md).")],
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Directory for report.md/.html, results.json, PNGs."),
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="Folder for report.md/.html, results.json, PNGs."
+        ),
     ] = None,
+    output: OutputAlias = None,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print every test result as one JSON object.")
     ] = False,
@@ -46,14 +64,26 @@ def analyze(
             help="'auto': the normality check picks ANOVA or Wilcoxon; 'paper': the paper's choice."
         ),
     ] = "auto",
-    seed: Annotated[int, typer.Option(help="Seed of the bootstrap of Cronbach's alpha.")] = 0,
-    n_boot: Annotated[int, typer.Option("--bootstrap", help="Bootstrap resamples.")] = 2000,
+    seed: Annotated[
+        int, typer.Option(metavar="N", help="Seed of the bootstrap of Cronbach's alpha.")
+    ] = 0,
+    n_boot: Annotated[
+        int, typer.Option("--bootstrap", metavar="N", help="Bootstrap resamples.")
+    ] = 2000,
     alpha: Annotated[float, typer.Option(help="Significance level for the flags.")] = 0.05,
     force: Annotated[
         bool, typer.Option("--force", help="Overwrite existing files in --out.")
     ] = False,
 ) -> None:
     """Analyse a trial log as the paper does (RM ANOVA, Wilcoxon, Cronbach's alpha)."""
+    _seed(seed)
+    if n_boot < 1:
+        raise fail(f"--bootstrap must be at least 1, got {n_boot}")
+    folder = _out(out, output)
+    if folder is not None:
+        from sharedtable.study.outputs import check_output_dir
+
+        check_output_dir(folder, [*REPORT_FILES, *FIGURE_FILES], force)
     import numpy as np
 
     from sharedtable.study.analysis import analyze as run_analysis
@@ -65,26 +95,24 @@ def analyze(
         trials, rng=np.random.default_rng(seed), alpha=alpha, method=method, n_boot=n_boot
     )
     payload = json.dumps(results.to_dict(), indent=2, allow_nan=False)
-    if out is not None:
+    if folder is not None:
+        from sharedtable.study.outputs import write_atomic
         from sharedtable.study.plots import all_figures
         from sharedtable.study.questionnaire import load_questionnaire
         from sharedtable.study.report import render_html, render_markdown
 
         figures = all_figures(prepare(trials), load_questionnaire().scale_id)
-        targets = [out / name for name in (*REPORT_FILES, *figures)]
-        existing = [str(p) for p in targets if p.exists()]
-        if existing and not force:
-            raise fail(f"{existing[0]} already exists; use --force to overwrite the report")
-        out.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(exist_ok=True)
         for name, png in figures.items():
-            (out / name).write_bytes(png)
-        _write_text(out / "report.md", render_markdown(results, {n: n for n in figures}), True)
-        _write_text(out / "report.html", render_html(results, figures), True)
-        _write_text(out / "results.json", payload + "\n", True)
-        typer.echo(f"wrote {len(targets)} files to {out}", err=as_json)
+            write_atomic(folder / name, png)
+        markdown = render_markdown(results, {n: n for n in figures})
+        write_atomic(folder / "report.md", markdown.encode("utf-8"))
+        write_atomic(folder / "report.html", render_html(results, figures).encode("utf-8"))
+        write_atomic(folder / "results.json", (payload + "\n").encode("utf-8"))
+        typer.echo(f"wrote {len(REPORT_FILES) + len(figures)} files to {folder}", err=as_json)
     if as_json:
         typer.echo(payload)
-    elif out is None:
+    elif folder is None:
         from sharedtable.study.report import render_markdown
 
         typer.echo(render_markdown(results), nl=False)
@@ -92,13 +120,18 @@ def analyze(
 
 @study_app.command()
 def example(
-    output: Annotated[Path, typer.Option("--output", "-o", help="Target .csv or .parquet.")],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="FILE", help="Target .csv or .parquet (required)."),
+    ] = None,
+    output: OutputAlias = None,
     participants: Annotated[
-        int, typer.Option(help="Participants generated (including excluded ones).")
+        int, typer.Option(metavar="N", help="Participants generated (including excluded ones).")
     ] = 16,
-    seed: Annotated[int, typer.Option(help="Seed of the generator.")] = 0,
+    seed: SeedOption = 0,
     excluded: Annotated[
-        int, typer.Option(help="Mark the last K participants excluded (the paper removed 2).")
+        int,
+        typer.Option(metavar="K", help="Mark the last K participants excluded (the paper: 2)."),
     ] = 0,
     robot_time_effect: Annotated[
         float, typer.Option(help="Robot time, supportive - task-oriented (s).")
@@ -121,13 +154,20 @@ def example(
     no_effect: Annotated[
         bool, typer.Option("--no-effect", help="Set every effect to zero (null data).")
     ] = False,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
+    force: ForceOption = False,
 ) -> None:
     """Write a SYNTHETIC trial log in the study schema (column synthetic = true)."""
+    target = _out(out, output)
+    if target is None:
+        raise fail("give the target file with -o/--out FILE (.csv or .parquet)")
+    _seed(seed)
     if participants < 3:
         raise fail(f"--participants must be at least 3, got {participants}")
-    if output.exists() and not force:
-        raise fail(f"{output} already exists; use --force to overwrite it")
+    from sharedtable.study.outputs import check_output_file
+    from sharedtable.study.schema import file_format
+
+    check_output_file(target, force)
+    file_format(target)
     from dataclasses import replace
 
     import numpy as np
@@ -148,7 +188,7 @@ def example(
             difficulty=difficulty_effect,
         )
     trials = generate(participants, np.random.default_rng(seed), effects, n_excluded=excluded)
-    path = write_trials(trials, output, force=force)
+    path = write_trials(trials, target, force=force)
     typer.echo(
         f"wrote {len(trials)} synthetic trials ({participants} participants, {excluded} "
         f"excluded, seed {seed}) to {path}"
@@ -158,17 +198,153 @@ def example(
 @study_app.command()
 def form(
     fmt: Annotated[str, typer.Option("--format", help="md or html.")] = "md",
-    output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Write here instead of stdout.")
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="FILE", help="Write here instead of stdout."),
     ] = None,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
+    output: OutputAlias = None,
+    key: Annotated[
+        bool, typer.Option("--key", help="Print the experimenter's scoring key instead.")
+    ] = False,
+    force: ForceOption = False,
 ) -> None:
     """Export the post-trial questionnaire (paper Tables II and III) as a printable form."""
-    from sharedtable.study.questionnaire import load_questionnaire, render_form
+    from sharedtable.study.questionnaire import load_questionnaire, render_form, scoring_key
 
-    text = render_form(load_questionnaire(), fmt)
-    if output is None:
+    target = _out(out, output)
+    if target is not None:
+        from sharedtable.study.outputs import check_output_file
+
+        check_output_file(target, force)
+    q = load_questionnaire()
+    text = scoring_key(q) if key else render_form(q, fmt)
+    if target is None:
         typer.echo(text, nl=False)
         return
-    _write_text(output, text, force)
-    typer.echo(f"wrote {output}")
+    from sharedtable.study.outputs import write_atomic
+
+    write_atomic(target, text.encode("utf-8"))
+    typer.echo(f"wrote {target}")
+
+
+@study_app.command("power")
+def power_command(
+    participants: Annotated[int, typer.Option(metavar="N", help="Participants per study.")] = 16,
+    datasets: Annotated[int, typer.Option(metavar="N", help="Simulated studies.")] = 1000,
+    seed: SeedOption = 0,
+    alpha: Annotated[float, typer.Option(help="Significance level.")] = 0.05,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """Estimate the power of the headline tests on synthetic studies (default effects)."""
+    _seed(seed)
+    if not 0 < alpha < 1:
+        raise fail(f"--alpha must be in (0, 1), got {alpha}")
+    if datasets > 100_000:
+        raise fail(f"--datasets must be at most 100000, got {datasets}")
+    import numpy as np
+
+    from sharedtable.study.power import power
+
+    rows = power(participants, datasets, np.random.default_rng(seed), alpha=alpha)
+    if as_json:
+        typer.echo(json.dumps([r.__dict__ for r in rows], indent=2))
+        return
+    typer.echo(f"Power at alpha = {alpha}, {participants} participants, {datasets} studies:")
+    typer.echo("| effect | test | power | 95% interval |\n|---|---|---|---|")
+    for r in rows:
+        typer.echo(f"| {r.effect} | {r.test} | {r.power:.3f} | {r.low:.3f}-{r.high:.3f} |")
+
+
+DbOption = Annotated[str, typer.Option("--db", metavar="URL", help=DB_HELP)]
+
+
+@study_app.command()
+def serve(
+    db: DbOption = "sqlite:///sharedtable-study.db",
+    host: Annotated[
+        str, typer.Option(help="Address to listen on (0.0.0.0 for the lab network).")
+    ] = "127.0.0.1",
+    port: Annotated[int, typer.Option(metavar="N", help="Port.")] = 8000,
+) -> None:
+    """Run the study server (participant and experimenter pages, JSON API) on a database."""
+    if not 0 < port < 65536:
+        raise fail(f"--port must be in 1..65535, got {port}")
+    import uvicorn
+
+    from sharedtable.server.app import create_app
+
+    application = create_app(db)
+    typer.echo(f"study server on http://{host}:{port}/experimenter (database {db})", err=True)
+    uvicorn.run(application, host=host, port=port, log_level="warning")
+
+
+@study_app.command()
+def export(
+    db: DbOption = "sqlite:///sharedtable-study.db",
+    out: OutOption = None,
+    output: OutputAlias = None,
+    study: Annotated[
+        str | None, typer.Option(metavar="NAME", help="Study to export (default: 'default').")
+    ] = None,
+    force: ForceOption = False,
+) -> None:
+    """Write a study's trial log (the schema 'sharedtable analyze' reads) from the database."""
+    target = _out(out, output)
+    if target is None:
+        raise fail("give the target file with -o/--out FILE (.csv or .parquet)")
+    from sharedtable.study.outputs import check_output_file
+    from sharedtable.study.schema import file_format
+
+    check_output_file(target, force)
+    fmt = file_format(target)
+    from sqlalchemy.exc import OperationalError
+
+    from sharedtable.server.db import make_engine, session_factory, transaction
+    from sharedtable.server.export import export_frame
+    from sharedtable.server.migrate import current_revision, head_revision
+    from sharedtable.server.models import Study
+    from sharedtable.server.studies import NotFound
+    from sharedtable.study.outputs import write_atomic
+
+    engine = make_engine(db)
+    try:
+        if current_revision(engine) != head_revision():
+            raise fail(f"{db} is not a study database at the current schema (run study upgrade)")
+        with transaction(session_factory(engine)) as session:
+            from sqlalchemy import select
+
+            name = study or "default"
+            found = session.scalar(select(Study).where(Study.name == name))
+            if found is None:
+                raise NotFound(f"no study named {name!r} in {db}")
+            frame = export_frame(session, found)
+    except OperationalError as exc:
+        raise fail(f"cannot read {db}: {str(exc.orig).splitlines()[0]}") from exc
+    if fmt == "csv":
+        data = frame.to_csv(index=False).encode("utf-8")
+    else:
+        import io
+
+        buffer = io.BytesIO()
+        frame.to_parquet(buffer, index=False)
+        data = buffer.getvalue()
+    write_atomic(target, data)
+    typer.echo(f"wrote {len(frame)} trials of study {name!r} to {target}")
+
+
+@study_app.command()
+def upgrade(db: DbOption = "sqlite:///sharedtable-study.db") -> None:
+    """Migrate a study database to the current schema (the server does it at start too)."""
+    from sqlalchemy.exc import OperationalError
+
+    from sharedtable.server.db import make_engine
+    from sharedtable.server.migrate import current_revision
+    from sharedtable.server.migrate import upgrade as migrate
+
+    engine = make_engine(db)
+    try:
+        before = current_revision(engine)
+        after = migrate(engine)
+    except OperationalError as exc:
+        raise fail(f"cannot migrate {db}: {str(exc.orig).splitlines()[0]}") from exc
+    typer.echo(f"{db}: schema {before or 'empty'} -> {after}")

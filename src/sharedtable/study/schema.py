@@ -482,7 +482,12 @@ _CSV = (".csv",)
 _PARQUET = (".parquet", ".pq")
 
 
-def _format_of(path: Path) -> str:
+def file_format(path: Path) -> str:
+    """``csv`` or ``parquet``, from the file name.
+
+    Raises:
+        SharedTableError: For another suffix.
+    """
     suffix = path.suffix.lower()
     if suffix in _CSV:
         return "csv"
@@ -508,7 +513,7 @@ def read_trials(path: str | Path) -> pd.DataFrame:
     import pandas as pd
 
     file = Path(path)
-    fmt = _format_of(file)
+    fmt = file_format(file)
     if file.is_dir():
         raise SharedTableError(f"{file} is a folder; expected a .{fmt} trial log")
     if not file.is_file():
@@ -546,7 +551,7 @@ def write_trials(trials: pd.DataFrame, path: str | Path, force: bool = False) ->
     from sharedtable.study.outputs import check_output_file, write_atomic
 
     file = Path(path)
-    fmt = _format_of(file)
+    fmt = file_format(file)
     check_output_file(file, force)
     clean = validate_trials(trials, source="data to write")
     buffer = io.BytesIO()
