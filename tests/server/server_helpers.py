@@ -1,0 +1,74 @@
+"""Helpers of the study-server tests: request bodies and a server subprocess."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+MEASURES = {
+    "safety_stops": 2,
+    "robot_time_s": 163.5,
+    "human_time_s": 61.25,
+    "human_idle_ratio": 0.21,
+    "robot_supportive_actions": 0,
+    "human_supportive_actions": 0,
+}
+ANSWERS = {**{f"q{k}": 4 for k in range(1, 6)}, **{f"i{k}": 3 for k in range(1, 6)}}
+
+
+def free_port() -> int:
+    """A free TCP port on 127.0.0.1."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+class ServerProcess:
+    """``sharedtable study serve`` in a subprocess, on 127.0.0.1."""
+
+    def __init__(self, db: str, port: int | None = None) -> None:
+        self.db = db
+        self.port = port or free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.process: subprocess.Popen[bytes] | None = None
+
+    def start(self) -> ServerProcess:
+        """Start the server and wait until it answers (at most 60 s)."""
+        import httpx
+
+        main = "import sys; from sharedtable.cli import main; sys.argv[0] = 'sharedtable'; main()"
+        command = [sys.executable, "-c", main, "study", "serve", "--db", self.db]
+        command += ["--port", str(self.port)]
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        self.process = subprocess.Popen(
+            command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env
+        )
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"server exited: {self.process.stderr.read().decode()}")
+            try:
+                httpx.get(f"{self.url}/experimenter", timeout=1)
+                return self
+            except httpx.TransportError:
+                time.sleep(0.1)
+        raise RuntimeError("server did not start in 60 s")
+
+    def kill(self) -> None:
+        """SIGKILL: no shutdown handler runs."""
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signal.SIGKILL)
+            self.process.wait(timeout=30)
+
+    def stop(self) -> None:
+        """Terminate politely, then kill."""
+        if self.process is not None and self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.kill()

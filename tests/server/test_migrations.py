@@ -1,0 +1,72 @@
+"""Alembic: a database made by the first migration upgrades with its data; models == migrations."""
+
+from __future__ import annotations
+
+from sqlalchemy import inspect, text
+
+
+def test_a_database_of_the_first_migration_upgrades_keeping_its_data(tmp_path):
+    from sharedtable.server.db import make_engine
+    from sharedtable.server.migrate import current_revision, head_revision, upgrade
+
+    engine = make_engine(f"sqlite:///{tmp_path / 'old.db'}")
+    assert upgrade(engine, "0001") == "0001"
+    assert "demographics" not in inspect(engine).get_table_names()
+    with engine.begin() as db:  # a study run under the first schema
+        db.execute(text(
+            "INSERT INTO studies (id, name, design, scheme, secret, created_at) VALUES (1, 'old', "
+            "'{\"robot\": [\"task-oriented\", \"supportive\"], \"scenario\": [\"easy\", \"hard\"],"
+            " \"letters\": {}}', 'paper', 'x', '2026-01-01')"
+        ))  # fmt: skip
+        db.execute(text(
+            "INSERT INTO participants (id, study_id, code, position, created_at) "
+            "VALUES (1, 1, 'ABCDEF', 0, '2026-01-01')"
+        ))  # fmt: skip
+        db.execute(text(
+            "INSERT INTO trials (id, participant_id, position, robot, scenario, letter, status, "
+            "safety_stops, robot_time_s, human_time_s, human_idle_ratio, "
+            "robot_supportive_actions, human_supportive_actions, recorded_at) VALUES "
+            "(1, 1, 0, 'supportive', 'hard', 'B', 'done', 3, 200.5, 70.0, 0.3, 2, 0, '2026-01-01')"
+        ))  # fmt: skip
+    assert upgrade(engine) == head_revision() == current_revision(engine)
+    assert "demographics" in inspect(engine).get_table_names()
+    with engine.connect() as db:
+        row = db.execute(text("SELECT code FROM participants")).one()
+        trial = db.execute(text("SELECT robot_time_s, source FROM trials")).one()
+    assert row.code == "ABCDEF"
+    assert (trial.robot_time_s, trial.source) == (200.5, "experimenter")
+    assert upgrade(engine) == head_revision()  # idempotent
+
+
+def test_the_migrations_build_exactly_the_models(tmp_path):
+    from alembic.autogenerate import compare_metadata
+    from alembic.runtime.migration import MigrationContext
+
+    from sharedtable.server.db import make_engine
+    from sharedtable.server.migrate import upgrade
+    from sharedtable.server.models import Base
+
+    engine = make_engine(f"sqlite:///{tmp_path / 'new.db'}")
+    upgrade(engine)
+    with engine.connect() as db:
+        assert compare_metadata(MigrationContext.configure(db), Base.metadata) == []
+    checks = {c["name"] for c in inspect(engine).get_check_constraints("responses")}
+    assert {f"ck_response_{i}" for i in ("q1", "i5")} <= checks
+
+
+def test_the_cli_upgrades_and_exports(tmp_path, capsys):
+    from sharedtable.cli import run
+
+    db = f"sqlite:///{tmp_path / 'cli.db'}"
+    assert run(["study", "upgrade", "--db", db]) == 0
+    assert "schema empty -> 0002" in capsys.readouterr().out
+    assert run(["study", "export", "--db", db, "-o", str(tmp_path / "t.csv")]) == 2
+    assert "no study named 'default'" in capsys.readouterr().err
+    empty = f"sqlite:///{tmp_path / 'empty.db'}"
+    assert run(["study", "export", "--db", empty, "-o", str(tmp_path / "t.csv")]) == 2
+    assert "not a study database" in capsys.readouterr().err
+    assert run(["study", "export", "--db", "mysql://x/y", "-o", str(tmp_path / "t.csv")]) == 2
+    assert "unsupported database 'mysql'" in capsys.readouterr().err
+    missing = f"sqlite:///{tmp_path / 'no' / 'x.db'}"
+    assert run(["study", "upgrade", "--db", missing]) == 2
+    assert "does not exist" in capsys.readouterr().err
