@@ -1,0 +1,110 @@
+"""The same server on PostgreSQL (psycopg 3), when a server is reachable.
+
+The URL comes from ``SHAREDTABLE_TEST_POSTGRES`` (default
+``postgresql://sharedtable:sharedtable@127.0.0.1:5432/postgres``, the role ``.ci/run`` creates).
+Each test run makes its own database and drops it. Without a reachable server the tests skip,
+unless ``SHAREDTABLE_REQUIRE_POSTGRES=1`` (set by ``.ci/run``), where they fail.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+from server_helpers import ANSWERS, MEASURES
+
+DEFAULT_URL = "postgresql://sharedtable:sharedtable@127.0.0.1:5432/postgres"
+
+
+@pytest.fixture(scope="module")
+def pg_url():
+    psycopg = pytest.importorskip("psycopg")
+    admin = os.environ.get("SHAREDTABLE_TEST_POSTGRES", DEFAULT_URL)
+    try:
+        connection = psycopg.connect(admin, connect_timeout=5, autocommit=True)
+    except psycopg.OperationalError as exc:
+        reason = f"no PostgreSQL server at {admin} ({str(exc).strip().splitlines()[0]})"
+        if os.environ.get("SHAREDTABLE_REQUIRE_POSTGRES") == "1":
+            pytest.fail(reason)
+        pytest.skip(reason)
+    name = f"sharedtable_test_{secrets.token_hex(4)}"
+    with connection:
+        connection.execute(f'CREATE DATABASE "{name}"')
+        base, _, _ = admin.rpartition("/")
+        yield f"{base}/{name}"
+        connection.execute(f'DROP DATABASE "{name}" WITH (FORCE)')
+
+
+@pytest.fixture()
+def pg_client(pg_url):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+
+    from sharedtable.server.app import create_app
+
+    app = create_app(pg_url)
+    assert app.state.engine.dialect.name == "postgresql"
+    assert app.state.engine.dialect.driver == "psycopg"
+    with TestClient(app) as client:
+        yield client
+    app.state.engine.dispose()
+
+
+def test_a_study_on_postgresql(pg_client, tmp_path):
+    from sharedtable.study.schema import read_trials
+
+    people = [pg_client.post("/api/participants", json={}).json() for _ in range(4)]
+    for p in people:
+        for k in range(4):
+            url = f"/api/participants/{p['id']}/trials/{k}"
+            assert pg_client.post(f"{url}/measures", json=MEASURES).status_code == 201
+            assert pg_client.post(f"{url}/responses", json=ANSWERS).status_code == 201
+    url = f"/api/participants/{people[0]['id']}/trials/0"
+    assert pg_client.post(f"{url}/responses", json=ANSWERS).status_code == 409
+    assert pg_client.post(f"{url}/measures", json=MEASURES).status_code == 409
+    forged = pg_client.post(
+        f"/api/participants/{people[1]['id']}/trials/0/responses",
+        json={**ANSWERS, "code": people[2]["code"]},
+    )
+    assert forged.status_code == 403
+    bad = pg_client.post(f"/api/participants/{people[1]['id']}/trials/0/responses", json={})
+    assert bad.status_code == 422
+    target = tmp_path / "pg.csv"
+    target.write_text(pg_client.get("/api/export.csv").text, encoding="utf-8")
+    trials = read_trials(target)
+    assert len(trials) == 16 and not trials["excluded"].any()
+
+
+def test_concurrent_duplicates_store_exactly_one_on_postgresql(pg_client):
+    p = pg_client.post("/api/participants", json={}).json()
+    url = f"/api/participants/{p['id']}/trials/1/responses"
+    with ThreadPoolExecutor(8) as pool:
+        codes = list(pool.map(lambda q: pg_client.post(url, json={**ANSWERS, "q2": q}).status_code,
+                              [1, 2, 3, 4, 5, 1, 2, 3]))  # fmt: skip
+    assert sorted(codes) == [201] + [409] * 7
+
+
+def test_the_database_constraints_refuse_what_the_code_would_refuse(pg_client, pg_url):
+    # Integrity lives in the schema too: a direct insert of a 6 fails in the database.
+    from sqlalchemy import text
+    from sqlalchemy.exc import IntegrityError
+
+    from sharedtable.server.db import make_engine
+
+    pg_client.post("/api/participants", json={})
+    engine = make_engine(pg_url)
+    with engine.connect() as db:
+        trial = db.execute(text("SELECT id FROM trials ORDER BY id LIMIT 1")).scalar_one()
+        columns = ", ".join(ANSWERS)
+        values = ", ".join(str(v) for v in {**ANSWERS, "q1": 6}.values())
+        with pytest.raises(IntegrityError, match="ck_response_q1"):
+            db.execute(text(
+                f"INSERT INTO responses (trial_id, {columns}, submitted_at) "
+                f"VALUES ({trial}, {values}, now())"
+            ))  # fmt: skip
+    engine.dispose()
