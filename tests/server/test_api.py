@@ -115,12 +115,11 @@ def test_a_forged_code_is_refused(client):
 
 
 def test_excluded_trial_excludes_the_participant_in_the_export(client):
-    from sharedtable.server.db import transaction
     from sharedtable.server.studies import participant_by_id
     from sharedtable.server.trials import exclude_trial
 
     (p,) = _enrol(client)
-    with transaction(client.app.state.sessions) as session:
+    with client.app.state.db.write() as session:
         exclude_trial(session, participant_by_id(session, p["id"]), 2, "robot failure")
     url = f"/api/participants/{p['id']}/trials/2"
     assert client.post(f"{url}/measures", json=MEASURES).status_code == 409

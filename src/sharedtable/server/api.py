@@ -19,7 +19,6 @@ from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ConfigDict
 
-from sharedtable.server.db import transaction
 from sharedtable.server.export import export_csv
 from sharedtable.server.responses import Answers, ForgedSubmission, submit_answers
 from sharedtable.server.studies import add_participant, get_study, participant_by_id, schedule_of
@@ -51,7 +50,7 @@ class AnswersIn(Answers):
 @router.post("/participants", status_code=201)
 def create_participant(request: Request, body: NewParticipant | None = None) -> JSONResponse:
     """Enrol the next participant of a study (the default study unless ``study`` is given)."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         study = get_study(session, (body or NewParticipant()).study)
         participant = add_participant(session, study)
         payload = {
@@ -66,7 +65,7 @@ def create_participant(request: Request, body: NewParticipant | None = None) -> 
 def post_measures(request: Request, participant_id: int, k: int, body: MeasuresIn) -> dict:
     """Record trial ``k``'s measures (once)."""
     measures = Measures(**body.model_dump(exclude={"source"}))
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         participant = participant_by_id(session, participant_id)
         trial = record_measures(session, participant, k, measures, source=body.source)
         payload = {"id": participant.id, "trial": k, "status": trial.status, "source": trial.source}
@@ -77,7 +76,7 @@ def post_measures(request: Request, participant_id: int, k: int, body: MeasuresI
 def post_responses(request: Request, participant_id: int, k: int, body: AnswersIn) -> dict:
     """Record trial ``k``'s questionnaire (once)."""
     answers = Answers(**body.model_dump(exclude={"code"}))
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         participant = participant_by_id(session, participant_id)
         if body.code is not None and body.code.strip().upper() != participant.code:
             raise ForgedSubmission(
@@ -91,6 +90,6 @@ def post_responses(request: Request, participant_id: int, k: int, body: AnswersI
 @router.get("/export.csv")
 def export(request: Request, study: str | None = None) -> Response:
     """The study's trial log as CSV (the schema ``sharedtable analyze`` reads)."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.read() as session:
         text = export_csv(session, get_study(session, study))
     return Response(text, media_type="text/csv; charset=utf-8")

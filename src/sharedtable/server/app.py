@@ -23,7 +23,7 @@ from fastapi.templating import Jinja2Templates
 from sqlalchemy import Engine
 
 from sharedtable.errors import SharedTableError
-from sharedtable.server.db import DEFAULT_DB, make_engine, session_factory
+from sharedtable.server.db import DEFAULT_DB, Database, make_engine
 from sharedtable.server.migrate import upgrade
 from sharedtable.server.responses import ForgedSubmission
 from sharedtable.server.studies import NotFound
@@ -74,7 +74,7 @@ def create_app(db: str | Engine = DEFAULT_DB, migrate: bool = True) -> FastAPI:
         upgrade(engine)
     app = FastAPI(title="sharedtable study server", docs_url="/api/docs", redoc_url=None)
     app.state.engine = engine
-    app.state.sessions = session_factory(engine)
+    app.state.db = Database(engine)
 
     @app.exception_handler(SharedTableError)
     async def _refused(request: Request, error: SharedTableError) -> Any:

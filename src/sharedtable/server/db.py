@@ -2,13 +2,18 @@
 
 Every write is one transaction committed before the server answers, so an answer the
 participant saw accepted is on disk: SQLite runs in WAL mode with ``synchronous=FULL`` and a
-busy timeout (concurrent writers wait instead of failing), foreign keys on.
+busy timeout, foreign keys on. Writing transactions on SQLite start with ``BEGIN IMMEDIATE``
+(:func:`writer`): they take the one write lock up front instead of failing half-way when
+another writer committed first; in one server process they also queue on a thread lock
+(:class:`Database`), which is cheaper than SQLite's sleeping busy handler. Reads stay
+``DEFERRED`` and never wait (WAL).
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +53,7 @@ def normalize_url(url: str) -> str:
 
 
 def _sqlite_pragmas(connection: Any, _record: Any) -> None:
+    connection.isolation_level = None  # SQLAlchemy emits BEGIN itself (_sqlite_begin)
     cursor = connection.cursor()
     cursor.execute("PRAGMA journal_mode=WAL")
     cursor.execute("PRAGMA synchronous=FULL")
@@ -70,8 +76,19 @@ def make_engine(url: str = DEFAULT_DB) -> Engine:
             raise SharedTableError(f"database folder {Path(database).parent} does not exist")
         engine = create_engine(full, connect_args={"check_same_thread": False, "timeout": 10})
         event.listen(engine, "connect", _sqlite_pragmas)
+        event.listen(engine, "begin", _sqlite_begin)
         return engine
     return create_engine(full, pool_pre_ping=True, pool_size=10, max_overflow=20)
+
+
+def _sqlite_begin(connection: Any) -> None:
+    mode = connection.get_execution_options().get("sqlite_begin", "DEFERRED")
+    connection.exec_driver_sql(f"BEGIN {mode}")
+
+
+def writer(engine: Engine) -> Engine:
+    """The same engine, whose transactions take SQLite's write lock at ``BEGIN``."""
+    return engine.execution_options(sqlite_begin="IMMEDIATE")
 
 
 def session_factory(engine: Engine) -> sessionmaker[Session]:
@@ -84,3 +101,23 @@ def transaction(factory: sessionmaker[Session]) -> Iterator[Session]:
     """One unit of work: commit on success, roll back on any error."""
     with factory() as session, session.begin():
         yield session
+
+
+class Database:
+    """An engine with its read and write units of work (see :meth:`read`, :meth:`write`)."""
+
+    def __init__(self, engine: Engine) -> None:
+        self.engine = engine
+        self._reads = session_factory(engine)
+        self._writes = session_factory(writer(engine))
+        self._lock = threading.Lock() if engine.dialect.name == "sqlite" else None
+
+    def read(self) -> Any:
+        """A transaction for reading (it may still write, e.g. create the default study)."""
+        return transaction(self._reads)
+
+    @contextmanager
+    def write(self) -> Iterator[Session]:
+        """A writing transaction, committed when the block ends without error."""
+        with self._lock or nullcontext(), transaction(self._writes) as session:
+            yield session

@@ -16,7 +16,6 @@ from sqlalchemy import select
 
 from sharedtable.errors import SharedTableError
 from sharedtable.server.app import render
-from sharedtable.server.db import transaction
 from sharedtable.server.export import export_frame
 from sharedtable.server.models import Study
 from sharedtable.server.studies import (
@@ -51,7 +50,7 @@ def _levels(text: str) -> tuple[str, ...]:
 @router.get("", response_class=HTMLResponse)
 def index(request: Request) -> HTMLResponse:
     """Every study, and the form to create one."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.read() as session:
         studies = session.scalars(select(Study).order_by(Study.id)).all()
         rows = [(s.id, s.name, s.scheme, len(s.participants)) for s in studies]
     return render(
@@ -69,7 +68,7 @@ def new_study(
 ) -> RedirectResponse:
     """Create a study."""
     design = Design(_levels(robots), _levels(scenarios))
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         study = create_study(session, name, design, scheme, np.random.default_rng())
         study_id = study.id
     return _back(f"/experimenter/studies/{study_id}")
@@ -78,7 +77,7 @@ def new_study(
 @router.get("/studies/{study_id}", response_class=HTMLResponse)
 def study_page(request: Request, study_id: int) -> HTMLResponse:
     """A study's design, letters and every participant's progress."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.read() as session:
         study = _study(session, study_id)
         design = study_design(study)
         people = [
@@ -114,7 +113,7 @@ def study_page(request: Request, study_id: int) -> HTMLResponse:
 @router.post("/studies/{study_id}/participants")
 def new_participant(request: Request, study_id: int) -> RedirectResponse:
     """Enrol the next participant."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         participant = add_participant(session, _study(session, study_id))
         pid = participant.id
     return _back(f"/experimenter/participants/{pid}")
@@ -153,7 +152,7 @@ def _participant_context(session, participant_id: int) -> dict:  # noqa: ANN001 
 @router.get("/participants/{participant_id}", response_class=HTMLResponse)
 def participant_page(request: Request, participant_id: int) -> HTMLResponse:
     """One participant's schedule, with forms to record, finish or exclude each trial."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.read() as session:
         context = _participant_context(session, participant_id)
     return render(request, "experimenter_participant.html", **context)
 
@@ -170,7 +169,7 @@ async def measures_form(request: Request, participant_id: int, k: int) -> object
         )
     except ValidationError as exc:
         problems = "; ".join(f"{e['loc'][0]}: {e['msg']}" for e in exc.errors())
-        with transaction(request.app.state.sessions) as session:
+        with request.app.state.db.write() as session:
             context = _participant_context(session, participant_id)
         return render(
             request,
@@ -180,7 +179,7 @@ async def measures_form(request: Request, participant_id: int, k: int) -> object
             error=f"trial {k + 1}: {problems}; nothing was stored",
             entered={"k": k, **values},
         )
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         record_measures(session, participant_by_id(session, participant_id), k, measures,
                         source="experimenter")  # fmt: skip
     return _back(f"/experimenter/participants/{participant_id}")
@@ -189,7 +188,7 @@ async def measures_form(request: Request, participant_id: int, k: int) -> object
 @router.post("/participants/{participant_id}/trials/{k}/done")
 def done_form(request: Request, participant_id: int, k: int) -> RedirectResponse:
     """Mark a trial done (its measures follow later)."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         mark_done(session, participant_by_id(session, participant_id), k)
     return _back(f"/experimenter/participants/{participant_id}")
 
@@ -199,7 +198,7 @@ def exclude_form(
     request: Request, participant_id: int, k: int, reason: Annotated[str, Form()] = ""
 ) -> RedirectResponse:
     """Exclude a trial with a reason."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         exclude_trial(session, participant_by_id(session, participant_id), k, reason)
     return _back(f"/experimenter/participants/{participant_id}")
 
@@ -212,7 +211,7 @@ def report(request: Request, study_id: int) -> HTMLResponse:
     from sharedtable.study.questionnaire import load_questionnaire
     from sharedtable.study.report import render_html
 
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.read() as session:
         study = _study(session, study_id)
         trials = export_frame(session, study)
         name = study.name

@@ -9,12 +9,13 @@ until the experimenter has finished the trial (it reloads itself every few secon
 
 from __future__ import annotations
 
+import functools
+
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, RedirectResponse
 from pydantic import ValidationError
 
 from sharedtable.server.app import render
-from sharedtable.server.db import transaction
 from sharedtable.server.models import ITEMS
 from sharedtable.server.responses import (
     GENDERS,
@@ -33,6 +34,7 @@ from sharedtable.server.trials import trial_at
 from sharedtable.study.questionnaire import load_questionnaire
 
 router = APIRouter(prefix="/participant", include_in_schema=False)
+questionnaire_data = functools.cache(load_questionnaire)  # parsed once per process
 WAIT_REFRESH_S = 5
 
 
@@ -44,7 +46,7 @@ def _participant(session, code: str):  # noqa: ANN001, ANN202 - Session, Partici
 
 
 def _questionnaire_context(participant, trial, answers=None, missing=()) -> dict:  # noqa: ANN001
-    q = load_questionnaire()
+    q = questionnaire_data()
     return {
         "code": participant.code,
         "trial_number": trial.position + 1,
@@ -62,7 +64,7 @@ def _questionnaire_context(participant, trial, answers=None, missing=()) -> dict
 @router.get("/{code}", response_class=HTMLResponse)
 def page(request: Request, code: str) -> HTMLResponse:
     """Whatever the participant has to do next."""
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.read() as session:
         p = _participant(session, code)
         if p.consented_at is None:
             return render(request, "participant_consent.html", code=p.code)
@@ -98,7 +100,7 @@ def page(request: Request, code: str) -> HTMLResponse:
 async def give_consent(request: Request, code: str) -> RedirectResponse:
     """Record consent (the box must be ticked)."""
     form = await request.form()
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         p = _participant(session, code)
         if form.get("agree") != "yes":
             return render(
@@ -117,7 +119,7 @@ async def demographics(request: Request, code: str) -> RedirectResponse:
     """Store the demographic survey."""
     form = await request.form()
     values = {k: str(form.get(k, "")).strip() for k in DemographicAnswers.model_fields}
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         p = _participant(session, code)
         check_token(p, "demographics", str(form.get("token", "")))
         try:
@@ -146,7 +148,7 @@ async def questionnaire(request: Request, code: str, k: int) -> RedirectResponse
     """Store a trial's questionnaire: all ten answers, each 1-5, or nothing."""
     form = await request.form()
     raw = {item: str(form.get(item, "")).strip() for item in ITEMS}
-    with transaction(request.app.state.sessions) as session:
+    with request.app.state.db.write() as session:
         p = _participant(session, code)
         check_token(p, f"trial-{k}", str(form.get("token", "")))
         trial = trial_at(p, k)

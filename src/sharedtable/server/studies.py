@@ -25,6 +25,7 @@ DEFAULT_STUDY = "default"
 DEFAULT_SCHEME = "balanced-latin-square"
 CODE_ALPHABET = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789"  # no 0/O, 1/I: read aloud and typed safely
 CODE_LENGTH = 6
+ENROL_ATTEMPTS = 20
 
 
 class NotFound(SharedTableError):
@@ -94,7 +95,11 @@ def get_study(session: Session, name: str | None = None) -> Study:
         return study
     if name is not None and name != DEFAULT_STUDY:
         raise NotFound(f"no study named {name!r}")
-    return create_study(session, DEFAULT_STUDY)
+    try:
+        with session.begin_nested():
+            return create_study(session, DEFAULT_STUDY)
+    except (IntegrityError, SharedTableError):  # created by a concurrent request just now
+        return session.scalars(select(Study).where(Study.name == DEFAULT_STUDY)).one()
 
 
 def new_code() -> str:
@@ -105,39 +110,40 @@ def new_code() -> str:
 def add_participant(session: Session, study: Study) -> Participant:
     """Add the next participant: next counterbalancing position, a fresh code, its trials.
 
+    A clash on the position or the code (two enrolments at once) is retried with fresh values.
+
     Raises:
-        SharedTableError: If no free code is found (practically impossible).
+        SharedTableError: If every attempt clashed.
     """
-    position = session.scalar(
-        select(func.coalesce(func.max(Participant.position) + 1, 0)).where(
-            Participant.study_id == study.id
-        )
-    )
     design = study_design(study)
-    for _ in range(20):
-        code = new_code()
-        if session.scalar(select(Participant.id).where(Participant.code == code)) is None:
-            break
-    else:  # pragma: no cover - 32^6 codes
-        raise SharedTableError("could not draw a free participant code")
-    participant = Participant(study=study, code=code, position=int(position))
-    for k, condition in enumerate(schedule(design, study.scheme, int(position))):
-        participant.trials.append(
-            Trial(
-                position=k,
-                robot=condition.robot,
-                scenario=condition.scenario,
-                letter=letter_of(study, condition.robot, condition.scenario),
-                status="scheduled",
+    for _ in range(ENROL_ATTEMPTS):  # a concurrent enrolment may take the position first
+        position = int(
+            session.scalar(
+                select(func.coalesce(func.max(Participant.position) + 1, 0)).where(
+                    Participant.study_id == study.id
+                )
             )
         )
-    session.add(participant)
-    try:
-        with session.begin_nested():
-            session.flush()
-    except IntegrityError as exc:  # two requests took the same position at once
-        raise SharedTableError("another participant was added at the same time; retry") from exc
-    return participant
+        participant = Participant(study_id=study.id, code=new_code(), position=position)
+        for k, condition in enumerate(schedule(design, study.scheme, position)):
+            letter = letter_of(study, condition.robot, condition.scenario)
+            participant.trials.append(
+                Trial(
+                    position=k,
+                    robot=condition.robot,
+                    scenario=condition.scenario,
+                    letter=letter,
+                    status="scheduled",
+                )
+            )
+        try:
+            with session.begin_nested():
+                session.add(participant)
+                session.flush()
+            return participant
+        except IntegrityError:
+            continue  # the savepoint rolled back; draw again
+    raise SharedTableError("could not enrol a participant (too many concurrent enrolments)")
 
 
 def participant_by_id(session: Session, participant_id: int) -> Participant:
