@@ -258,7 +258,8 @@ def test_importing_the_cli_and_light_study_modules_stays_light():
     code = (
         "import sys, sharedtable, sharedtable.cli, sharedtable.study, "
         "sharedtable.study.questionnaire\n"
-        "heavy = [m for m in ('pandas', 'matplotlib', 'pingouin', 'scipy', 'statsmodels') "
+        "heavy = [m for m in ('pandas', 'matplotlib', 'pingouin', 'scipy', 'statsmodels', "
+        "'fastapi', 'sqlalchemy', 'alembic', 'uvicorn', 'jinja2', 'pydantic') "
         "if m in sys.modules]\n"
         "print(','.join(heavy))"
     )
