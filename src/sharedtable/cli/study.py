@@ -269,11 +269,24 @@ def serve(
     """Run the study server (participant and experimenter pages, JSON API) on a database."""
     if not 0 < port < 65536:
         raise fail(f"--port must be in 1..65535, got {port}")
+    import socket
+
     import uvicorn
+    from sqlalchemy.exc import OperationalError
+
+    with socket.socket() as probe:  # say so in one line rather than uvicorn's log and exit 3
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind((host, port))
+        except OSError as exc:
+            raise fail(f"cannot listen on {host}:{port}: {exc.strerror}") from exc
 
     from sharedtable.server.app import create_app
 
-    application = create_app(db)
+    try:
+        application = create_app(db)
+    except OperationalError as exc:
+        raise fail(f"cannot open {db}: {str(exc.orig).strip().splitlines()[0]}") from exc
     typer.echo(f"study server on http://{host}:{port}/experimenter (database {db})", err=True)
     uvicorn.run(application, host=host, port=port, log_level="warning")
 

@@ -6,13 +6,14 @@ never do. Every form posts, commits, and redirects back (303), so a reload never
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse
 from pydantic import ValidationError
 from sqlalchemy import select
+from sqlalchemy.orm import Session
 
 from sharedtable.errors import SharedTableError
 from sharedtable.server.app import render
@@ -36,7 +37,7 @@ def _back(url: str) -> RedirectResponse:
     return RedirectResponse(url, status_code=303)
 
 
-def _study(session, study_id: int) -> Study:  # noqa: ANN001 - a Session
+def _study(session: Session, study_id: int) -> Study:
     study = session.get(Study, study_id)
     if study is None:
         raise NotFound(f"no study with id {study_id}")
@@ -119,7 +120,7 @@ def new_participant(request: Request, study_id: int) -> RedirectResponse:
     return _back(f"/experimenter/participants/{pid}")
 
 
-def _participant_context(session, participant_id: int) -> dict:  # noqa: ANN001 - a Session
+def _participant_context(session: Session, participant_id: int) -> dict[str, Any]:
     p = participant_by_id(session, participant_id)
     return {
         "participant": {

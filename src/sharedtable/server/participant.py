@@ -10,13 +10,16 @@ until the experimenter has finished the trial (it reloads itself every few secon
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
+from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, RedirectResponse
 from pydantic import ValidationError
+from sqlalchemy.orm import Session
 
 from sharedtable.server.app import render
-from sharedtable.server.models import ITEMS
+from sharedtable.server.models import ITEMS, Participant, Trial
 from sharedtable.server.responses import (
     GENDERS,
     HANDS,
@@ -38,14 +41,19 @@ questionnaire_data = functools.cache(load_questionnaire)  # parsed once per proc
 WAIT_REFRESH_S = 5
 
 
-def _participant(session, code: str):  # noqa: ANN001, ANN202 - Session, Participant
+def _participant(session: Session, code: str) -> Participant:
     participant = participant_by_code(session, code)
     if participant is None:
         raise NotFound("unknown participant code; please ask the experimenter for yours")
     return participant
 
 
-def _questionnaire_context(participant, trial, answers=None, missing=()) -> dict:  # noqa: ANN001
+def _questionnaire_context(
+    participant: Participant,
+    trial: Trial,
+    answers: dict[str, str] | None = None,
+    missing: Sequence[str] = (),
+) -> dict[str, Any]:
     q = questionnaire_data()
     return {
         "code": participant.code,

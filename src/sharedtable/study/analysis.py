@@ -8,9 +8,10 @@ For every measure :func:`analyze` computes descriptives per robot x scenario cel
   scenario, pingouin) and Wilcoxon signed-rank tests;
 * individual items I1..I5 (single ordinal items): Wilcoxon signed-rank tests only.
 
-The Wilcoxon family of a measure has four comparisons: the robot effect within each scenario
-(the paper's "per scenario" tests) and the scenario effect within each robot (the paper's
-scenario effect on I2 and I3), with Holm-adjusted p-values alongside the raw ones.
+The Wilcoxon family of a measure compares the robot levels within each scenario (the paper's
+"per scenario" tests) and the scenarios within each robot (the paper's scenario effect on I2
+and I3): four comparisons in the 2 x 2 design, every pair of levels with more; Holm-adjusted
+p-values alongside the raw ones. The factors' levels are those named in the data.
 
 Normality rule (``method="auto"``): the ANOVA is the primary test when no Shapiro-Wilk test
 rejects normality at ``normality_alpha``; otherwise the Wilcoxon tests are. ``method="paper"``
