@@ -70,3 +70,17 @@ def test_concurrent_duplicates_store_exactly_one(client):
     with ThreadPoolExecutor(8) as pool:
         codes = list(pool.map(post, [1, 2, 3, 4, 5, 1, 2, 3]))
     assert sorted(codes) == [201] + [409] * 7
+
+
+def test_concurrent_enrolments_take_distinct_positions(client):
+    from collections import Counter
+
+    with ThreadPoolExecutor(8) as pool:
+        people = [
+            r.json()
+            for r in pool.map(lambda _: client.post("/api/participants", json={}), range(16))
+        ]
+    assert len({p["code"] for p in people}) == 16
+    for position in range(4):  # still balanced: the 16 took positions 0..15
+        seen = Counter(tuple(p["schedule"][position].values()) for p in people)
+        assert set(seen.values()) == {4}

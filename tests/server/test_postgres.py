@@ -108,3 +108,21 @@ def test_the_database_constraints_refuse_what_the_code_would_refuse(pg_client, p
                 f"VALUES ({trial}, {values}, now())"
             ))  # fmt: skip
     engine.dispose()
+
+
+def test_concurrent_enrolments_take_distinct_positions_on_postgresql(pg_client):
+    with ThreadPoolExecutor(8) as pool:
+        people = list(pool.map(lambda _: pg_client.post("/api/participants", json={}), range(16)))
+    assert [r.status_code for r in people] == [201] * 16
+    _no_position_twice(pg_client)
+
+
+def _no_position_twice(client) -> None:
+    from collections import Counter
+
+    from sqlalchemy import text
+
+    with client.app.state.db.read() as session:
+        rows = session.execute(text("SELECT position FROM participants")).scalars().all()
+    positions = Counter(rows)
+    assert max(positions.values()) == 1  # no position twice

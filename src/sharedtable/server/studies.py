@@ -116,7 +116,10 @@ def add_participant(session: Session, study: Study) -> Participant:
         SharedTableError: If every attempt clashed.
     """
     design = study_design(study)
-    for _ in range(ENROL_ATTEMPTS):  # a concurrent enrolment may take the position first
+    # Enrolments in one study queue on the study's row (PostgreSQL; SQLite's writers queue
+    # already), so each reads the position the previous one took.
+    session.execute(select(Study.id).where(Study.id == study.id).with_for_update())
+    for _ in range(ENROL_ATTEMPTS):  # a code clash, or a position taken anyway: draw again
         position = int(
             session.scalar(
                 select(func.coalesce(func.max(Participant.position) + 1, 0)).where(
