@@ -70,3 +70,27 @@ def test_the_cli_upgrades_and_exports(tmp_path, capsys):
     missing = f"sqlite:///{tmp_path / 'no' / 'x.db'}"
     assert run(["study", "upgrade", "--db", missing]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_study_export_writes_csv_and_parquet_that_analyze_reads(client, db_url, tmp_path, capsys):
+    from server_helpers import ANSWERS, MEASURES
+
+    from sharedtable.cli import run
+    from sharedtable.study.schema import read_trials
+
+    for index in range(3):
+        p = client.post("/api/participants", json={}).json()
+        for k in range(4):
+            url = f"/api/participants/{p['id']}/trials/{k}"
+            client.post(f"{url}/measures", json={**MEASURES, "safety_stops": index + k})
+            client.post(f"{url}/responses", json={**ANSWERS, "q2": 1 + (index + k) % 5})
+    csv_file, parquet_file = tmp_path / "t.csv", tmp_path / "t.parquet"
+    for target in (csv_file, parquet_file):
+        assert run(["study", "export", "--db", db_url, "-o", str(target)]) == 0
+        assert "wrote 12 trials of study 'default'" in capsys.readouterr().out
+    a, b = read_trials(csv_file), read_trials(parquet_file)
+    assert len(a) == 12 and a["safety_stops"].tolist() == b["safety_stops"].tolist()
+    assert run(["study", "export", "--db", db_url, "-o", str(csv_file)]) == 2
+    assert "already exists; use --force" in capsys.readouterr().err
+    assert run(["analyze", str(parquet_file), "--bootstrap", "20"]) == 0
+    assert "N = 3 (12 trials)" in capsys.readouterr().out

@@ -75,7 +75,7 @@ def page(request: Request, code: str) -> HTMLResponse:
     with request.app.state.db.read() as session:
         p = _participant(session, code)
         if p.consented_at is None:
-            return render(request, "participant_consent.html", code=p.code)
+            return render(request, "participant_consent.html", code=p.code, trials=len(p.trials))
         if p.demographics is None:
             return render(
                 request,
@@ -116,6 +116,7 @@ async def give_consent(request: Request, code: str) -> RedirectResponse:
                 "participant_consent.html",
                 422,
                 code=p.code,
+                trials=len(p.trials),
                 error="Please tick the box to say you agree, or tell the experimenter.",
             )
         consent(session, p)
