@@ -74,7 +74,7 @@ def test_user_text_is_escaped_in_markdown_and_html(trials):
     text = render_markdown(res)
     assert not any(line.startswith("# heading") for line in text.splitlines())
     line = next(line for line in text.splitlines() if line.startswith("- P17"))
-    assert line == r"- P17: robot failure \# heading \<script\>alert(1)\</script\> \| \*\*x\*\*"
+    assert line == r"- P17: robot failure \# heading \<script>alert(1)\</script> \| \*\*x\*\*"
     page = render_html(res)
     assert "<h1>heading" not in page and "<script>" not in page
     assert (

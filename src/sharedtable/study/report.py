@@ -230,18 +230,19 @@ def document(results: StudyResults, figures: Mapping[str, str] | None = None) ->
     return blocks
 
 
-_MD_SPECIAL = re.compile(r"([\\`*_\[\]<>|#])")
+_MD_SPECIAL = re.compile(r"([\\`*_\[\]|#]|<(?=[A-Za-z/!?]))")
 
 
 def md_escape(text: Any) -> str:
-    """Markdown-safe text: one line, markdown's special characters backslash-escaped."""
-    line = " ".join(str(text).split())
+    """Markdown-safe inline text: one line; emphasis, code, links, tables, headings and HTML
+    tags backslash-escaped (``<`` only where it would open a tag, so ``p < 0.001`` stays)."""
+    line = re.sub(r"\s+", " ", str(text))
     return _MD_SPECIAL.sub(r"\\\1", line)
 
 
 def _code(text: Any) -> str:
     """A markdown code span (backticks inside become quotes; spans cannot escape them)."""
-    return "`" + " ".join(str(text).split()).replace("`", "'") + "`"
+    return "`" + re.sub(r"\s+", " ", str(text)).replace("`", "'") + "`"
 
 
 def _environment(autoescape: bool) -> Any:
