@@ -11,7 +11,9 @@ trials it enrols as a new participant). Bounded: ``max(600, 20 x clients)`` requ
     python benchmarks/bench_server.py --requests 40 --db postgresql://u:p@127.0.0.1/db
 
 A participant's page polls every 5 s, so a server sustaining R requests/s at an acceptable
-p95 holds about 5 R participants waiting at once (and far more typing answers).
+p95 holds about 5 R participants waiting at once (and far more typing answers). The server's CPU
+time per request (from /proc) is reported too: it depends much less than the wall-clock
+figures on what else the machine is running.
 """
 
 from __future__ import annotations
@@ -78,7 +80,13 @@ async def _client(
             errors.append(f"{response.status_code} {response.text[:80]}")
 
 
-async def _level(url: str, clients: int, requests: int) -> dict[str, float]:
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+async def _level(url: str, clients: int, requests: int, pid: int) -> dict[str, float]:
     latencies: list[float] = []
     errors: list[str] = []
     quota = [requests]
@@ -86,9 +94,9 @@ async def _level(url: str, clients: int, requests: int) -> dict[str, float]:
     async with httpx.AsyncClient(base_url=url, timeout=120, limits=limits) as http:
         people = [Participant() for _ in range(clients)]
         await asyncio.gather(*(_enrol(http, who) for who in people))  # not timed
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), _cpu_s(pid)
         await asyncio.gather(*(_client(http, w, quota, latencies, errors) for w in people))
-        elapsed = time.perf_counter() - start
+        elapsed, cpu = time.perf_counter() - start, _cpu_s(pid) - cpu
     ordered = sorted(latencies)
     return {
         "clients": clients,
@@ -97,6 +105,7 @@ async def _level(url: str, clients: int, requests: int) -> dict[str, float]:
         "p50_ms": 1000 * statistics.median(ordered),
         "p95_ms": 1000 * ordered[int(0.95 * (len(ordered) - 1))],
         "max_ms": 1000 * ordered[-1],
+        "cpu_ms": 1000 * cpu / len(latencies),
         "errors": len(errors),
     }
 
@@ -114,21 +123,26 @@ def main() -> None:
         db = args.db or f"sqlite:///{Path(folder) / 'bench.db'}"
         server = ServerProcess(db).start()
         try:
-            asyncio.run(_level(server.url, 4, 40))  # warm-up: imports, templates, caches
+            pid = server.process.pid
+            asyncio.run(_level(server.url, 4, 40, pid))  # warm-up: imports, templates, caches
             rows = [
-                asyncio.run(_level(server.url, n, max(600, args.requests * n))) for n in args.levels
+                asyncio.run(_level(server.url, n, max(600, args.requests * n), pid))
+                for n in args.levels
             ]
         finally:
             server.stop()
     load = os.getloadavg()[0]
     cpu = subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip()
     print(f"study server, {db.split(':')[0]}, one uvicorn process; {cpu} cores, load {load:.1f}")
-    print("| clients | requests | requests/s | p50 (ms) | p95 (ms) | max (ms) | errors |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| clients | requests | requests/s | p50 (ms) | p95 (ms) | max (ms) "
+        "| server CPU per request (ms) | errors |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
             f"| {r['clients']} | {r['requests']} | {r['rps']:.0f} | {r['p50_ms']:.1f} | "
-            f"{r['p95_ms']:.1f} | {r['max_ms']:.1f} | {r['errors']} |"
+            f"{r['p95_ms']:.1f} | {r['max_ms']:.1f} | {r['cpu_ms']:.2f} | {r['errors']} |"
         )
 
 
