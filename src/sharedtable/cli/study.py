@@ -18,6 +18,7 @@ from sharedtable.cli import app, fail
 
 study_app = typer.Typer(
     help="User study: the study server, synthetic trial logs, the questionnaire, power.",
+    short_help="Run and analyse the user study.",
     no_args_is_help=True,
 )
 app.add_typer(study_app, name="study")
@@ -26,7 +27,9 @@ REPORT_FILES = ("report.md", "report.html", "results.json")
 FIGURE_FILES = ("fig5_objective.png", "fig6_subjective.png", "robot_time.png")
 DB_HELP = "Database: sqlite:///FILE (or a path), or postgresql://USER:PASS@HOST/DB."
 
-OutOption = Annotated[Path | None, typer.Option("--out", "-o", metavar="FILE")]
+OutOption = Annotated[
+    Path | None, typer.Option("--out", "-o", metavar="FILE", help="Target .csv or .parquet.")
+]
 OutputAlias = Annotated[Path | None, typer.Option("--output", hidden=True)]
 SeedOption = Annotated[int, typer.Option(metavar="N", help="Seed (an integer >= 0).")]
 ForceOption = Annotated[bool, typer.Option("--force", help="Overwrite existing files.")]
@@ -45,7 +48,7 @@ def _seed(seed: int) -> int:
     return seed
 
 
-@app.command()
+@app.command(short_help="Analyse a trial log as the paper does.")
 def analyze(
     data: Annotated[Path, typer.Argument(help="Trial log, .csv or .parquet (see docs/study.md).")],
     out: Annotated[
@@ -118,7 +121,7 @@ def analyze(
         typer.echo(render_markdown(results), nl=False)
 
 
-@study_app.command()
+@study_app.command(short_help="Write a synthetic trial log.")
 def example(
     out: Annotated[
         Path | None,
@@ -195,7 +198,7 @@ def example(
     )
 
 
-@study_app.command()
+@study_app.command(short_help="Export the printable questionnaire.")
 def form(
     fmt: Annotated[str, typer.Option("--format", help="md or html.")] = "md",
     out: Annotated[
@@ -227,7 +230,7 @@ def form(
     typer.echo(f"wrote {target}")
 
 
-@study_app.command("power")
+@study_app.command("power", short_help="Estimate the power of the analysis.")
 def power_command(
     participants: Annotated[int, typer.Option(metavar="N", help="Participants per study.")] = 16,
     datasets: Annotated[int, typer.Option(metavar="N", help="Simulated studies.")] = 1000,
@@ -258,7 +261,7 @@ def power_command(
 DbOption = Annotated[str, typer.Option("--db", metavar="URL", help=DB_HELP)]
 
 
-@study_app.command()
+@study_app.command(short_help="Run the study server.")
 def serve(
     db: DbOption = "sqlite:///sharedtable-study.db",
     host: Annotated[
@@ -291,7 +294,7 @@ def serve(
     uvicorn.run(application, host=host, port=port, log_level="warning")
 
 
-@study_app.command()
+@study_app.command(short_help="Export a study's trial log from its database.")
 def export(
     db: DbOption = "sqlite:///sharedtable-study.db",
     out: OutOption = None,
@@ -345,7 +348,7 @@ def export(
     typer.echo(f"wrote {len(frame)} trials of study {name!r} to {target}")
 
 
-@study_app.command()
+@study_app.command(short_help="Migrate a study database to the current schema.")
 def upgrade(db: DbOption = "sqlite:///sharedtable-study.db") -> None:
     """Migrate a study database to the current schema (the server does it at start too)."""
     from sqlalchemy.exc import OperationalError
