@@ -21,6 +21,8 @@ Semantics (see ``docs/simulation.md``):
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from sharedtable.actions import Action
@@ -38,6 +40,19 @@ from sharedtable.sim.motion import ArmMotion, MotionPlanner, PhaseMachine
 from sharedtable.sim.planning import make_planner
 from sharedtable.sim.safety import SafetyMonitor
 from sharedtable.sim.steplog import StepLog
+
+
+@dataclass
+class _Turn:
+    """A turn in progress."""
+
+    rule: TurnOutcome  # the turn rule's verdict on the joint action
+    robot: Action  # the actions being carried out (IDLE for a rejected one)
+    human: Action
+    start_s: float  # [s]
+    stops_before: int
+    collisions_before: int
+    release_t: dict = field(default_factory=lambda: {Owner.ROBOT: None, Owner.HUMAN: None})
 
 
 class World:
@@ -122,52 +137,79 @@ class World:
 
     def step(self, robot: Action, human: Action | None) -> TurnOutcome:
         """Execute one turn of a joint action (see the module docstring)."""
+        self.begin_turn(robot, human)
+        while not self.turn_over:
+            self.control_step()
+        return self.end_turn()
+
+    # A turn, step by step (the live engine and the in-browser task drive these directly).
+    def begin_turn(self, robot: Action, human: Action | None) -> None:
+        """Resolve a joint action by the turn rule and start both arms on it."""
         if human is None:
             raise SharedTableError("the simulator needs the simulated human's action")
-        c = self.config
         self.turns += 1
-        t_start = self.time_s
-        stops_before, coll_before = self.monitor.stops, self.monitor.collisions
         rule = resolve_turn(self.state, robot, human, self.model)
         ra, ha = surviving(rule)
+        self._turn = _Turn(rule, ra, ha, self.time_s, self.monitor.stops, self.monitor.collisions)
         rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
         self.human_motion.start_turn()
         for ag, other, act in ((rob, hum, ra), (hum, rob, ha)):
-            self.phases.begin(ag, other, act, t_start)
-        release_t = {Owner.ROBOT: None, Owner.HUMAN: None}  # [s] end of the releasing step
+            self.phases.begin(ag, other, act, self.time_s)
+
+    @property
+    def turn_over(self) -> bool:
+        """Both arms have finished the turn's actions, or the episode hit its time limit."""
+        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
+        return (rob.released and hum.released) or self.failed
+
+    def control_step(self, halt: bool | None = None) -> float:
+        """Advance the world by one control step; returns the arms' clearance [m].
+
+        Args:
+            halt: None: the world's own safety monitor decides whether the robot moves (the
+                simulator); True/False: an outside safety path decides (the live loop, from
+                the perceived hand), while the monitor still counts stops and contacts.
+        """
+        c, turn = self.config, self._turn
+        if self.time_s >= c.max_episode_s:
+            self.failed = True
+            return float("nan")
+        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
         dt = c.control_step_s
-        while not (rob.released and hum.released):
-            if self.time_s >= c.max_episode_s:
-                self.failed = True
-                break
-            self._release(hum, self.human_motion.step(hum, rob, dt, self.time_s))
-            cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
-            self.monitor.update(cl)
-            if not self.monitor.stopped:
-                self._release(rob, self.phases.advance(rob, hum, dt, self.time_s))
-            self.time_s += dt
-            for ag, act in ((rob, ra), (hum, ha)):
-                if ag.released and not act.is_idle and release_t[ag.owner] is None:
-                    release_t[ag.owner] = self.time_s
-            if self.log_steps:
-                self.log.record(self.turns, self.time_s, rob, hum, cl, self.monitor, self.state)
-        # An action counts only once its block was released (not when the time limit struck).
-        robot_done = rule.robot_done and rob.released
-        human_done = rule.human_done and hum.released
+        self._release(hum, self.human_motion.step(hum, rob, dt, self.time_s))
+        cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
+        self.monitor.update(cl)
+        if not (self.monitor.stopped if halt is None else halt):
+            self._release(rob, self.phases.advance(rob, hum, dt, self.time_s))
+        self.time_s += dt
+        for ag, act in ((rob, turn.robot), (hum, turn.human)):
+            if ag.released and not act.is_idle and turn.release_t[ag.owner] is None:
+                turn.release_t[ag.owner] = self.time_s
+        if self.log_steps:
+            self.log.record(self.turns, self.time_s, rob, hum, cl, self.monitor, self.state)
+        return cl
+
+    def end_turn(self) -> TurnOutcome:
+        """The finished turn's outcome (an action counts only once its block was released,
+        not when the time limit struck)."""
+        turn = self._turn
+        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
+        robot_done = turn.rule.robot_done and rob.released
+        human_done = turn.rule.human_done and hum.released
         end = self.time_s
-        robot_release = release_t[Owner.ROBOT] if robot_done else None
-        human_release = release_t[Owner.HUMAN] if human_done else None
-        return rule.with_timing(
+        robot_release = turn.release_t[Owner.ROBOT] if robot_done else None
+        human_release = turn.release_t[Owner.HUMAN] if human_done else None
+        return turn.rule.with_timing(
             state=self.state,
             robot_done=robot_done,
             human_done=human_done,
-            start_s=t_start,
+            start_s=turn.start_s,
             end_s=end,
             robot_release_s=robot_release,
             human_release_s=human_release,
             human_wait_s=end - human_release if human_release is not None else 0.0,
-            safety_stops=self.monitor.stops - stops_before,
-            collisions=self.monitor.collisions - coll_before,
+            safety_stops=self.monitor.stops - turn.stops_before,
+            collisions=self.monitor.collisions - turn.collisions_before,
             failed=self.failed,
         )
 
