@@ -21,3 +21,13 @@ def fig2_episode(layouts):
         np.random.default_rng(0),
     )
     return lay, world
+
+
+@pytest.fixture(scope="session")
+def fig2_renderer(fig2_episode):
+    """A frame renderer for the fig2 episode (safety thresholds of its config)."""
+    from sharedtable.viz.frames import FrameRenderer
+
+    lay, world = fig2_episode
+    cfg = world.config
+    return FrameRenderer(lay, cfg.stop_distance_m, cfg.resume_distance_m)

@@ -1,19 +1,25 @@
-"""Matplotlib pictures of boards, episodes and results; pure functions of a state or a log.
+"""Pictures of boards, episodes and results; pure functions of a state or a log.
 
-Nothing here imports matplotlib (or pandas) at module import time: every renderer imports it
-inside the function that draws. Submodules:
+Nothing here imports matplotlib, Pillow, imageio or pandas at module import time: every
+renderer imports them inside the function that draws. Submodules:
 
+* :mod:`sharedtable.viz.palette` -- every colour of every figure (one palette).
 * :mod:`sharedtable.viz.board` -- the grid and the blocks (paper Fig. 4 view), PNG export.
 * :mod:`sharedtable.viz.arms` -- the arms as capsules, held blocks, the robot's safety zone.
-* :mod:`sharedtable.viz.animation` -- GIF / MP4 of a simulated episode's step log.
-* :mod:`sharedtable.viz.plots` -- box-and-whisker plots of experiment results (paper Fig. 5).
+* :mod:`sharedtable.viz.frames` -- an episode's frames: static layers drawn once, moving parts.
+* :mod:`sharedtable.viz.encode` -- palette GIF (Pillow) and MP4 / WebM (imageio-ffmpeg) writers.
+* :mod:`sharedtable.viz.animation` -- frame selection, captions, ``animate_episode``.
+* :mod:`sharedtable.viz.cache` -- skip a picture whose inputs did not change.
+* :mod:`sharedtable.viz.pictures` -- an experiment's pictures (``reproduce``).
+* :mod:`sharedtable.viz.plots` -- box plots of experiment results (paper Fig. 5 style).
+* :mod:`sharedtable.viz.progress` -- progress bars on stderr.
 
 See ``docs/viz.md``.
 """
 
 from __future__ import annotations
 
-from sharedtable.viz import style
+from sharedtable.viz import palette
 from sharedtable.viz.animation import animate_episode, frame_indices
 from sharedtable.viz.arms import draw_arm, draw_safety_zone, zone_color
 from sharedtable.viz.board import board_figure, draw_board, save_board_png
@@ -28,8 +34,8 @@ __all__ = [
     "draw_board",
     "draw_safety_zone",
     "frame_indices",
+    "palette",
     "plot_results",
     "save_board_png",
-    "style",
     "zone_color",
 ]

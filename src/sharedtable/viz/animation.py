@@ -1,37 +1,40 @@
 """Animations of a simulated episode from the world's step log (``World(log_steps=True)``).
 
 A frame is a pure function of one logged step (plus the previous frame's index, for the stop
-flash): the board of the step's ``state``, held blocks at the hands, both arms, the robot's
-safety zone (blue, red while ``stopped``; see :mod:`sharedtable.viz.arms`), a clock [s], the
-cumulative safety-stop counter and a red "STOP" flash (and frame border) for ``FLASH_S``
-of simulated time after each new stop.
+flash), drawn by :class:`sharedtable.viz.frames.FrameRenderer`: the board of the step's
+``state``, held blocks at the hands, both arms, the robot's safety zone (blue, red while
+``stopped``; see :mod:`sharedtable.viz.arms`) and a caption in the picture's corners: the
+title and the clock [s], the cumulative safety-stop counter and the clearance [cm], each
+agent's phase, and a red "STOP" (with a red frame border) for ``FLASH_S`` of simulated time
+after each new stop.
 
 Steps are subsampled: frames show the steps ``0, stride, 2 stride, ...`` and always the last
-one. GIFs are written with Pillow, MP4 with ffmpeg (only where matplotlib finds it), chosen by
-the file suffix.
+one. The file's suffix picks the writer (:mod:`sharedtable.viz.encode`: palette GIF, MP4 or
+WebM).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from sharedtable.board import Owner
 from sharedtable.errors import SharedTableError
-from sharedtable.viz import style
+from sharedtable.viz.encode import SUFFIXES, check_animation_path, check_fps
+from sharedtable.viz.frames import Caption
 
 if TYPE_CHECKING:  # pragma: no cover
-    from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
-
     from sharedtable.layout import Layout
     from sharedtable.sim.config import SimConfig
+    from sharedtable.viz.frames import FrameRenderer
 
 MAX_FRAMES = 300
+DEFAULT_FPS = 15.0  # [1/s]
+PLAYBACK_SPEED = 2.0  # seconds of simulated time shown per second of animation
 FLASH_S = 0.5  # [s] of simulated time the "STOP" flash lasts after a stop begins
-SUFFIXES = (".gif", ".mp4")
+PALETTE_SAMPLES = 8  # frames rendered first to choose a GIF's palette
+Progress = Callable[[int, int], None]  # (frames done, frames in all)
 
 
 def auto_stride(n_steps: int, max_frames: int = MAX_FRAMES) -> int:
@@ -43,6 +46,23 @@ def auto_stride(n_steps: int, max_frames: int = MAX_FRAMES) -> int:
     if max_frames < 1:
         raise SharedTableError(f"max_frames must be >= 1, got {max_frames}")
     return max(1, math.ceil(n_steps / max_frames))
+
+
+def playback_stride(
+    steps: Sequence[Mapping[str, Any]],
+    fps: float = DEFAULT_FPS,
+    speed: float = PLAYBACK_SPEED,
+    max_frames: int = MAX_FRAMES,
+) -> int:
+    """The default stride: the animation plays ``speed`` x faster than simulated time at
+    ``fps`` [1/s], unless that needs more than ``max_frames`` frames (then
+    :func:`auto_stride`)."""
+    if not (math.isfinite(speed) and speed > 0):
+        raise SharedTableError(f"playback speed must be a positive number, got {speed}")
+    n = len(steps)
+    dt = (float(steps[-1]["t"]) - float(steps[0]["t"])) / (n - 1) if n > 1 else 0.0
+    by_time = max(1, round(speed / (fps * dt))) if dt > 0 else 1
+    return max(by_time, auto_stride(n, max_frames))
 
 
 def frame_indices(n_steps: int, stride: int) -> list[int]:
@@ -84,295 +104,136 @@ def stop_flash(
     return j == 0 and int(steps[0]["stops"]) > 0 and t - float(steps[0]["t"]) <= flash_s
 
 
-def writer_for(path: Path, fps: float) -> Any:
-    """The matplotlib movie writer for ``path``'s suffix (``.gif`` Pillow, ``.mp4`` ffmpeg).
-
-    Raises:
-        SharedTableError: unknown suffix, or ``.mp4`` without ffmpeg.
-    """
-    from matplotlib import animation
-
-    suffix = path.suffix.lower()
-    if suffix == ".gif":
-        return animation.PillowWriter(fps=fps)
-    if suffix == ".mp4":
-        if not animation.writers.is_available("ffmpeg"):
-            raise SharedTableError(
-                f"cannot write {path}: MP4 needs ffmpeg, which is not installed; use a .gif"
-            )
-        return animation.FFMpegWriter(fps=fps, codec="h264")
-    raise SharedTableError(
-        f"cannot write {path}: unknown animation suffix {path.suffix!r} (use .gif or .mp4)"
-    )
-
-
-def check_animation_path(path: str | Path) -> Path:
-    """Validate an animation output path's suffix (and ffmpeg for MP4) before any work."""
-    path = Path(path)
-    writer_for(path, 1.0)
-    return path
-
-
-def episode_extent(
-    layout: Layout, steps: Sequence[Mapping[str, Any]] = (), margin_m: float = 0.0
-) -> tuple[float, float, float, float]:
-    """``(x0, x1, y0, y1)`` [m] framing the board, both arm bases and every arm pose logged.
-
-    Args:
-        layout: the layout (geometry).
-        steps: logged steps (``q_robot``, ``q_human`` [rad]); their link capsules are framed.
-        margin_m: extra room around the capsules [m] (e.g. the safety zone's width).
-    """
-    import numpy as np
-
-    from sharedtable.viz.board import board_extent
-
-    g = layout.geometry
-    x0, x1, y0, y1 = board_extent(g)
-    pts = [np.array(g.arm(o).base_xy)[None, :] for o in Owner]
-    for o in Owner:
-        qs = np.array([s[f"q_{o.value}"] for s in steps], dtype=float).reshape(-1, 2)
-        if len(qs):
-            pts.append(g.arm(o).fk(qs).reshape(-1, 2))
-    p = np.concatenate(pts)
-    pad = g.link_radius + margin_m + 0.01
-    lo, hi = p.min(0) - pad, p.max(0) + pad
-    return (
-        float(min(x0, lo[0])),
-        float(max(x1, hi[0])),
-        float(min(y0, lo[1])),
-        float(max(y1, hi[1])),
-    )
-
-
-def draw_step(
-    ax: Axes,
-    layout: Layout,
-    step: Mapping[str, Any],
-    stop_distance_m: float,
-    resume_distance_m: float | None = None,
-) -> list:
-    """Draw the moving part of one logged step: blocks, safety zone, arms, held blocks.
-
-    Args:
-        ax: axes already holding the static grid (:func:`sharedtable.viz.board.draw_grid`).
-        layout: the layout (geometry).
-        step: one entry of ``World.steps`` (``state``, ``q_robot``, ``q_human``,
-            ``robot_holds``, ``human_holds``, ``stopped``).
-        stop_distance_m: the safety monitor's stop clearance [m] (zone width).
-        resume_distance_m: the resume clearance [m] (dashed outline), or None.
-
-    Returns:
-        The artists added (remove them to draw the next step).
-    """
-    from sharedtable.viz.arms import draw_arm, draw_held_block, draw_safety_zone
-    from sharedtable.viz.board import draw_blocks
-
-    g = layout.geometry
-    state = step["state"]
-    held = {Owner.ROBOT: step.get("robot_holds"), Owner.HUMAN: step.get("human_holds")}
-    q = {Owner.ROBOT: step["q_robot"], Owner.HUMAN: step["q_human"]}
-    out = draw_blocks(ax, g, state, skip=[b for b in held.values() if b is not None])
-    out += draw_safety_zone(
-        ax,
-        g.arm(Owner.ROBOT),
-        q[Owner.ROBOT],
-        stop_distance_m,
-        resume_distance_m,
-        stopped=bool(step.get("stopped")),
-    )
-    for owner in (Owner.HUMAN, Owner.ROBOT):
-        out += draw_arm(ax, g.arm(owner), q[owner], owner, label=owner.value)
-        if held[owner] is not None:
-            out += draw_held_block(
-                ax, g.arm(owner), q[owner], state.block(held[owner]), g.cell_size
-            )
-    return out
-
-
-def step_caption(step: Mapping[str, Any]) -> str:
-    """The side-panel text of a step: clock [s], stop counter, clearance [m], phases."""
+def step_caption(step: Mapping[str, Any], title: str = "", flash: bool = False) -> Caption:
+    """The caption of a step: title and clock [s]; stops and clearance [cm]; phases; STOP."""
 
     def agent(name: str) -> str:
         holds = step.get(f"{name}_holds")
         return f"{name}: {step.get(f'{name}_phase', '?')}" + (f" [{holds}]" if holds else "")
 
-    lines = [
-        f"t = {float(step['t']):6.2f} s",
-        f"safety stops: {int(step.get('stops', 0))}",
-        f"clearance: {100 * float(step.get('clearance_m', float('nan'))):5.1f} cm",
-        "",
-        agent("robot"),
-        agent("human"),
-    ]
-    if step.get("stopped"):
-        lines += ["", "robot halted"]
-    return "\n".join(lines)
+    clearance_cm = 100 * float(step.get("clearance_m", float("nan")))
+    alerts = (("STOP",) if flash else ()) + (("ROBOT HALTED",) if step.get("stopped") else ())
+    return Caption(
+        top_left=((title,) if title else ()) + (f"t = {float(step['t']):5.2f} s",),
+        top_right=(
+            f"safety stops: {int(step.get('stops', 0))}",
+            f"clearance: {clearance_cm:.1f} cm",
+        ),
+        bottom_left=(agent("robot"), agent("human")),
+        bottom_right=alerts,
+        stop=flash,
+    )
 
 
-def episode_figure(
-    layout: Layout,
-    steps: Sequence[Mapping[str, Any]] = (),
-    figsize: tuple[float, float] = (6.0, 4.0),
-    dpi: float = 80,
-    margin_m: float = 0.0,
-) -> tuple[Figure, Axes]:
-    """A figure (own Agg canvas) with the static board drawn; returns ``(figure, axes)``.
-
-    The board axes take the left part of the figure (equal aspect, metres); the right part is
-    left for the caption (:func:`step_caption`). The view frames the board and every arm pose
-    in ``steps`` (:func:`episode_extent`, ``margin_m`` [m] around the capsules).
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from sharedtable.viz.board import draw_grid
-
-    fig = Figure(figsize=figsize, dpi=dpi)
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.01, 0.01, 0.64, 0.98))
-    draw_grid(ax, layout.geometry, layout.state, labels=True)
-    x0, x1, y0, y1 = episode_extent(layout, steps, margin_m)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.axis("off")
-    return fig, ax
-
-
-def draw_frame(
-    fig: Figure,
-    ax: Axes,
-    layout: Layout,
-    steps: Sequence[Mapping[str, Any]],
-    index: int,
-    prev: int | None,
-    stop_distance_m: float,
-    resume_distance_m: float | None = None,
-    title: str | None = None,
-) -> list:
-    """Draw the frame of step ``index`` (the previous frame showed ``prev``) on a figure from
-    :func:`episode_figure`; returns the artists added (remove them before the next frame)."""
-    step = steps[index]
-    out = draw_step(ax, layout, step, stop_distance_m, resume_distance_m)
-    if title:
-        out.append(fig.text(0.67, 0.95, title, fontsize=8, va="top", fontweight="bold"))
-    out.append(fig.text(0.67, 0.84, step_caption(step), fontsize=8, va="top", family="monospace"))
-    if stop_flash(steps, prev, index):
-        out.append(
-            fig.text(
-                0.67,
-                0.22,
-                "STOP",
-                fontsize=20,
-                fontweight="bold",
-                color="white",
-                va="center",
-                bbox={"facecolor": style.ZONE_STOPPED, "edgecolor": "none", "pad": 4},
-            )
-        )
-        from matplotlib.patches import Rectangle
-
-        out.append(
-            fig.add_artist(
-                Rectangle(
-                    (0.005, 0.005),
-                    0.99,
-                    0.99,
-                    transform=fig.transFigure,
-                    fill=False,
-                    edgecolor=style.ZONE_STOPPED,
-                    linewidth=4,
-                )
-            )
-        )
+def frame_captions(
+    steps: Sequence[Mapping[str, Any]], indices: Sequence[int], title: str = ""
+) -> list[Caption]:
+    """The caption of each frame (the stop flash depends on the previous frame shown)."""
+    out, prev = [], None
+    for i in indices:
+        out.append(step_caption(steps[i], title, stop_flash(steps, prev, i)))
+        prev = i
     return out
+
+
+def palette_samples(captions: Sequence[Caption], n: int = PALETTE_SAMPLES) -> list[int]:
+    """Positions (into the frame list) of the frames that choose a GIF's palette: ``n``
+    evenly spaced ones plus the first with a stop flash."""
+    m = len(captions)
+    picks = {round(k * (m - 1) / max(1, n - 1)) for k in range(min(n, m))}
+    flashes = [k for k, c in enumerate(captions) if c.stop]
+    return sorted(picks | set(flashes[:1]))
+
+
+def render_frames(
+    renderer: FrameRenderer,
+    steps: Sequence[Mapping[str, Any]],
+    indices: Sequence[int],
+    title: str = "",
+) -> list:
+    """The frames (RGB ``PIL.Image``) of ``steps[indices]``; for tests and small jobs (the
+    writer path of :func:`animate_episode` does not keep them all)."""
+    caps = frame_captions(steps, indices, title)
+    return [renderer.frame(steps[i], c) for i, c in zip(indices, caps, strict=True)]
 
 
 def animate_episode(
     layout: Layout,
     steps: Sequence[Mapping[str, Any]],
     path: str | Path,
-    fps: float = 25,
+    fps: float = DEFAULT_FPS,
     stride: int | None = None,
     config: SimConfig | None = None,
     max_frames: int = MAX_FRAMES,
-    figsize: tuple[float, float] = (6.0, 4.0),
-    dpi: float = 80,
+    speed: float = PLAYBACK_SPEED,
+    width_px: int = 480,
     title: str | None = None,
+    progress: Progress | None = None,
 ) -> Path:
-    """Write an animation of an episode's step log to ``path`` (``.gif`` or ``.mp4``).
+    """Write an animation of an episode's step log to ``path`` (``.gif``, ``.mp4``, ``.webm``).
 
     Args:
         layout: the layout the episode ran on.
         steps: ``World.steps`` of an episode run with ``log_steps=True``.
-        path: output file; the suffix picks the writer (``.gif`` Pillow, ``.mp4`` ffmpeg).
-        fps: frames per second of the output [1/s].
+        path: output file; the suffix picks the writer (:mod:`sharedtable.viz.encode`).
+        fps: frames per second of the output [1/s] (see ``encode.FPS_RANGE``).
         stride: show every ``stride``-th step (plus the last); default
-            :func:`auto_stride` (at most ``max_frames`` frames).
+            :func:`playback_stride` (``speed`` x real time, at most ``max_frames`` frames).
         config: the simulator's parameters (safety thresholds [m]); defaults if None.
         max_frames: frame budget when ``stride`` is None.
-        figsize: figure size [in].
-        dpi: resolution [dots per inch].
-        title: a caption above the side panel (default: the layout's name).
+        speed: playback speed when ``stride`` is None (simulated seconds per second).
+        width_px: picture width [px] (a multiple of 16; the height follows the table).
+        title: the caption's first line (default: the layout's name).
+        progress: called as ``progress(done, total)`` after each frame.
 
     Returns:
         The path written.
 
     Raises:
-        SharedTableError: empty log, bad suffix, MP4 without ffmpeg, bad stride.
+        SharedTableError: empty log, bad suffix, video without imageio-ffmpeg, bad stride or fps.
     """
     from sharedtable.sim.config import SimConfig
+    from sharedtable.viz.encode import open_writer
+    from sharedtable.viz.frames import FrameRenderer
 
-    path = Path(path)
+    path = check_animation_path(path)
+    fps = check_fps(fps)
     if not steps:
         raise SharedTableError("cannot animate an empty step log (run the World with log_steps)")
-    writer = writer_for(path, fps)
     cfg = config or SimConfig()
-    stride = auto_stride(len(steps), max_frames) if stride is None else int(stride)
+    if stride is None:
+        stride = playback_stride(steps, fps, speed, max_frames)
     indices = frame_indices(len(steps), stride)
-    fig, ax = episode_figure(
-        layout,
-        [steps[i] for i in indices],
-        figsize=figsize,
-        dpi=dpi,
-        margin_m=cfg.resume_distance_m,
-    )
     title = f"layout {layout.name!r}" if title is None else title
-    prev: int | None = None
-    with writer.saving(fig, str(path), dpi):
-        for i in indices:
-            artists = draw_frame(
-                fig,
-                ax,
-                layout,
-                steps,
-                i,
-                prev,
-                cfg.stop_distance_m,
-                cfg.resume_distance_m,
-                title=title,
-            )
-            writer.grab_frame()
-            for a in artists:
-                a.remove()
-            prev = i
-    return path
+    captions = frame_captions(steps, indices, title)
+    renderer = FrameRenderer(layout, cfg.stop_distance_m, cfg.resume_distance_m, width_px)
+    samples = [renderer.frame(steps[indices[k]], captions[k]) for k in palette_samples(captions)]
+    writer = open_writer(path, fps, samples[0].size, samples)
+    try:
+        for k, (i, cap) in enumerate(zip(indices, captions, strict=True)):
+            writer.write(renderer.frame(steps[i], cap))
+            if progress is not None:
+                progress(k + 1, len(indices))
+    except BaseException:
+        writer.abort()
+        raise
+    return writer.close()
 
 
 __all__ = [
+    "DEFAULT_FPS",
+    "FLASH_S",
     "MAX_FRAMES",
+    "PLAYBACK_SPEED",
     "SUFFIXES",
     "animate_episode",
     "auto_stride",
-    "check_animation_path",
-    "draw_frame",
-    "draw_step",
-    "episode_extent",
-    "episode_figure",
+    "frame_captions",
     "frame_indices",
     "new_stop",
-    "stop_flash",
+    "palette_samples",
+    "playback_stride",
+    "render_frames",
     "step_caption",
-    "writer_for",
+    "stop_flash",
 ]

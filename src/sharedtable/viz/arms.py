@@ -18,16 +18,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sharedtable.board import Block, Owner
 from sharedtable.geometry import ArmGeometry
-from sharedtable.viz import style
+from sharedtable.viz import palette
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
+
+
+@lru_cache(maxsize=4)
+def _half_circle(n: int) -> np.ndarray:
+    """``n + 1`` unit vectors from -90 to +90 degrees, as (n + 1, 2)."""
+    t = np.linspace(-math.pi / 2, math.pi / 2, n + 1)
+    return np.stack([np.cos(t), np.sin(t)], -1)
 
 
 def capsule_polygon(p0: Sequence[float], p1: Sequence[float], radius: float, n: int = 16) -> Any:
@@ -36,15 +44,14 @@ def capsule_polygon(p0: Sequence[float], p1: Sequence[float], radius: float, n: 
     The polygon runs counter-clockwise (so that several capsules in one compound path fill
     their union with the non-zero winding rule).
     """
-    p0 = np.asarray(p0, dtype=float)
-    p1 = np.asarray(p1, dtype=float)
-    d = p1 - p0
-    a = math.atan2(d[1], d[0]) if np.hypot(*d) > 1e-12 else 0.0
-    t1 = np.linspace(a - math.pi / 2, a + math.pi / 2, n + 1)
-    t0 = np.linspace(a + math.pi / 2, a + 3 * math.pi / 2, n + 1)
-    cap1 = p1 + radius * np.stack([np.cos(t1), np.sin(t1)], -1)
-    cap0 = p0 + radius * np.stack([np.cos(t0), np.sin(t0)], -1)
-    return np.concatenate([cap1, cap0])
+    x0, y0 = float(p0[0]), float(p0[1])
+    x1, y1 = float(p1[0]), float(p1[1])
+    dx, dy = x1 - x0, y1 - y0
+    a = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-12 else 0.0
+    c, s = math.cos(a), math.sin(a)
+    u = _half_circle(n)
+    rot = radius * np.stack([c * u[:, 0] - s * u[:, 1], s * u[:, 0] + c * u[:, 1]], -1)
+    return np.concatenate([rot + (x1, y1), (x0, y0) - rot])
 
 
 def capsules_path(points: np.ndarray, radius: float) -> Any:
@@ -65,17 +72,17 @@ def capsules_path(points: np.ndarray, radius: float) -> Any:
 
 def arm_color(owner: Owner) -> str:
     """The colour of ``owner``'s arm."""
-    return style.ROBOT_ARM if owner is Owner.ROBOT else style.HUMAN_ARM
+    return palette.ROBOT_ARM if owner is Owner.ROBOT else palette.HUMAN_ARM
 
 
 def zone_color(step: Mapping[str, Any]) -> str:
     """The safety zone's colour for a logged step: red while ``step['stopped']``, else blue."""
-    return style.ZONE_STOPPED if step.get("stopped") else style.ZONE_OK
+    return palette.ZONE_STOPPED if step.get("stopped") else palette.ZONE_OK
 
 
 def zone_alpha(step: Mapping[str, Any]) -> float:
     """The safety zone's opacity for a logged step (more opaque while stopped)."""
-    return style.ZONE_STOPPED_ALPHA if step.get("stopped") else style.ZONE_ALPHA
+    return palette.ZONE_STOPPED_ALPHA if step.get("stopped") else palette.ZONE_ALPHA
 
 
 def draw_arm(
@@ -108,7 +115,7 @@ def draw_arm(
             PathPatch(
                 capsules_path(pts, arm.radius),
                 facecolor=color,
-                edgecolor=style.ARM_EDGE,
+                edgecolor=palette.ARM_EDGE,
                 linewidth=0.8,
                 alpha=0.85,
                 zorder=zorder,
@@ -123,8 +130,8 @@ def draw_arm(
                 (bx - 1.3 * r, by - 1.3 * r),
                 2.6 * r,
                 2.6 * r,
-                facecolor=style.ARM_EDGE,
-                edgecolor=style.ARM_EDGE,
+                facecolor=palette.ARM_EDGE,
+                edgecolor=palette.ARM_EDGE,
                 zorder=zorder + 0.2,
             )
         )
@@ -133,7 +140,12 @@ def draw_arm(
         out.append(
             ax.add_patch(
                 Circle(
-                    p, rr, facecolor="white", edgecolor=style.ARM_EDGE, lw=0.6, zorder=zorder + 0.2
+                    p,
+                    rr,
+                    facecolor="white",
+                    edgecolor=palette.ARM_EDGE,
+                    lw=0.6,
+                    zorder=zorder + 0.2,
                 )
             )
         )
@@ -147,7 +159,7 @@ def draw_arm(
                 ha="center",
                 va="top" if outward < 0 else "bottom",
                 fontsize=7,
-                color=style.ARM_EDGE,
+                color=palette.ARM_EDGE,
                 zorder=zorder + 0.3,
             )
         )

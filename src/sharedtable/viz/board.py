@@ -4,8 +4,9 @@ The picture reads like the paper's Fig. 4: row ``A`` (nearest the human) at the 
 robot's destination row (the last row) at the top, tinted red; column numbers above the grid,
 row letters at its left; the human's destination slots ``S1..`` one cell below row ``A``.
 Robot blocks are red squares, human blocks yellow squares, each labelled with its id; a block
-standing on its destination gets a thick outline. Every function here is a pure function of
-its arguments (matplotlib is imported inside the functions only).
+standing on its destination gets a thick outline. Label sizes follow the cell size on screen
+(:func:`label_fontsize`), so they stay legible at any resolution. Every function here is a
+pure function of its arguments (matplotlib is imported inside the functions only).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from sharedtable.board import ROW_LETTERS, Block, BoardState, Cell, Owner, Slot
 from sharedtable.geometry import TableGeometry
-from sharedtable.viz import style
+from sharedtable.viz import palette
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -27,25 +28,63 @@ if TYPE_CHECKING:  # pragma: no cover
     from sharedtable.layout import Layout
 
 BLOCK_FRACTION = 0.78  # block side as a fraction of the cell side
+#: Block-id text height as a fraction of the cell side on screen (row letters are 10% larger).
+LABEL_FRACTION = 0.36
+MIN_LABEL_PX = 9.0  # [px] no label is drawn smaller than this
+DEFAULT_FONTSIZE = 7.0  # [pt] block ids when the caller does not size the labels
+
+
+def label_fontsize(cell_px: float, dpi: float) -> float:
+    """Font size [pt] of block ids for a cell ``cell_px`` pixels wide at ``dpi``.
+
+    The text is ``LABEL_FRACTION`` of the cell (at least ``MIN_LABEL_PX`` pixels) high.
+    """
+    return max(MIN_LABEL_PX, LABEL_FRACTION * cell_px) * 72.0 / dpi
 
 
 def block_color(owner: Owner) -> str:
     """The fill colour of a block of ``owner`` (red robot, yellow human)."""
-    return style.ROBOT_BLOCK if owner is Owner.ROBOT else style.HUMAN_BLOCK
+    return palette.ROBOT_BLOCK if owner is Owner.ROBOT else palette.HUMAN_BLOCK
+
+
+def block_text_color(owner: Owner) -> str:
+    """The colour of a block's id (white on red, black on yellow)."""
+    return palette.ROBOT_BLOCK_TEXT if owner is Owner.ROBOT else palette.HUMAN_BLOCK_TEXT
 
 
 def board_extent(geometry: TableGeometry) -> tuple[float, float, float, float]:
     """``(x0, x1, y0, y1)`` [m] that frame the grid, its labels and the slots."""
     c = geometry.cell_size
     return (
-        -geometry.half_width - 1.0 * c,
-        geometry.half_width + 0.4 * c,
-        -geometry.half_depth - 1.7 * c,
-        geometry.half_depth + 0.9 * c,
+        -geometry.half_width - 0.9 * c,
+        geometry.half_width + 0.15 * c,
+        -geometry.half_depth - 1.75 * c,
+        geometry.half_depth + 0.75 * c,
     )
 
 
-def draw_grid(ax: Axes, geometry: TableGeometry, state: BoardState, labels: bool = True) -> list:
+def _dashed_square(xy: tuple[float, float], side: float, color: str, **kw: Any) -> Any:
+    from matplotlib.patches import Rectangle
+
+    return Rectangle(
+        (xy[0] - side / 2, xy[1] - side / 2),
+        side,
+        side,
+        edgecolor=color,
+        linewidth=0.9,
+        linestyle=(0, (2, 1.5)),
+        zorder=2,
+        **kw,
+    )
+
+
+def draw_grid(
+    ax: Axes,
+    geometry: TableGeometry,
+    state: BoardState,
+    labels: bool = True,
+    fontsize: float = DEFAULT_FONTSIZE,
+) -> list:
     """Draw the static part of the board: cells, robot row, slots, destinations and labels.
 
     Args:
@@ -53,6 +92,7 @@ def draw_grid(ax: Axes, geometry: TableGeometry, state: BoardState, labels: bool
         geometry: the table geometry (cell size [m], slot columns).
         state: a board state (only its size and the blocks' destinations are used).
         labels: draw row letters, column numbers and slot names.
+        fontsize: block-id size [pt]; row letters are 10% larger, the rest 10% smaller.
 
     Returns:
         The artists added.
@@ -65,7 +105,7 @@ def draw_grid(ax: Axes, geometry: TableGeometry, state: BoardState, labels: bool
     for r in range(rows):
         for k in range(cols):
             x, y = geometry.cell_xy(Cell(r, k))
-            fill = style.ROBOT_ROW if r == state.robot_row else style.TABLE
+            fill = palette.ROBOT_ROW if r == state.robot_row else palette.TABLE
             out.append(
                 ax.add_patch(
                     Rectangle(
@@ -73,59 +113,28 @@ def draw_grid(ax: Axes, geometry: TableGeometry, state: BoardState, labels: bool
                         c,
                         c,
                         facecolor=fill,
-                        edgecolor=style.GRID_LINE,
+                        edgecolor=palette.GRID_LINE,
                         linewidth=0.6,
                         zorder=1,
                     )
                 )
             )
-    n_slots = len(geometry.slot_columns)
-    for n in range(1, n_slots + 1):
+    small = 0.9 * fontsize
+    text = {"ha": "center", "color": palette.LABEL, "zorder": 2}
+    for n in range(1, len(geometry.slot_columns) + 1):
         x, y = geometry.slot_xy(Slot(n))
         out.append(
-            ax.add_patch(
-                Rectangle(
-                    (x - c / 2, y - c / 2),
-                    c,
-                    c,
-                    facecolor=style.SLOT_FILL,
-                    edgecolor=style.LABEL,
-                    linewidth=0.8,
-                    linestyle=(0, (2, 1.5)),
-                    zorder=1,
-                )
-            )
+            ax.add_patch(_dashed_square((x, y), c, palette.LABEL, facecolor=palette.SLOT_FILL))
         )
         if labels:
-            out.append(
-                ax.text(
-                    x,
-                    y - 0.62 * c,
-                    f"S{n}",
-                    ha="center",
-                    va="top",
-                    fontsize=6,
-                    color=style.LABEL,
-                    zorder=2,
-                )
-            )
-    # Robot destinations: dashed red outline with the block id, small.
+            out.append(ax.text(x, y - 0.55 * c, f"S{n}", va="top", fontsize=small, **text))
+    # Robot destinations: dashed red outline with the id of the block that goes there.
     for b in state.blocks:
         if b.owner is Owner.ROBOT and isinstance(b.destination, Cell):
             x, y = geometry.cell_xy(b.destination)
-            s = BLOCK_FRACTION * c
             out.append(
                 ax.add_patch(
-                    Rectangle(
-                        (x - s / 2, y - s / 2),
-                        s,
-                        s,
-                        fill=False,
-                        edgecolor=style.ROBOT_BLOCK,
-                        linewidth=0.9,
-                        linestyle=(0, (2, 1.5)),
-                        zorder=2,
-                    )
+                    _dashed_square((x, y), BLOCK_FRACTION * c, palette.ROBOT_BLOCK, fill=False)
                 )
             )
             if labels:
@@ -134,12 +143,10 @@ def draw_grid(ax: Axes, geometry: TableGeometry, state: BoardState, labels: bool
                         x,
                         y,
                         b.id,
-                        ha="center",
                         va="center",
-                        fontsize=6,
-                        color=style.ROBOT_BLOCK,
-                        alpha=0.7,
-                        zorder=2,
+                        fontsize=small,
+                        **(text | {"color": palette.ROBOT_BLOCK}),
+                        alpha=0.8,
                     )
                 )
     if labels:
@@ -147,29 +154,18 @@ def draw_grid(ax: Axes, geometry: TableGeometry, state: BoardState, labels: bool
             x, y = geometry.cell_xy(Cell(r, 0))
             out.append(
                 ax.text(
-                    x - 0.75 * c,
+                    x - 0.55 * c,
                     y,
                     ROW_LETTERS[r],
-                    ha="center",
                     va="center",
-                    fontsize=7,
-                    color=style.LABEL,
+                    fontsize=1.1 * fontsize,
                     fontweight="bold",
+                    **(text | {"ha": "right"}),
                 )
             )
         for k in range(cols):
             x, y = geometry.cell_xy(Cell(rows - 1, k))
-            out.append(
-                ax.text(
-                    x,
-                    y + 0.58 * c,
-                    str(k + 1),
-                    ha="center",
-                    va="bottom",
-                    fontsize=6,
-                    color=style.LABEL,
-                )
-            )
+            out.append(ax.text(x, y + 0.55 * c, str(k + 1), va="bottom", fontsize=small, **text))
     return out
 
 
@@ -183,7 +179,7 @@ def block_patch(xy: np.ndarray | tuple[float, float], block: Block, cell_size: f
         s,
         s,
         facecolor=block_color(block.owner),
-        edgecolor=style.BLOCK_EDGE,
+        edgecolor=palette.BLOCK_EDGE,
         linewidth=1.6 if block.placed else 0.7,
         zorder=3,
     )
@@ -197,8 +193,9 @@ def draw_block(
     block: Block,
     cell_size: float,
     zorder: float = 3,
+    fontsize: float = DEFAULT_FONTSIZE,
 ) -> list:
-    """Draw one block (square and id label) centred at ``xy`` [m]; returns the artists."""
+    """Draw one block (square and id label of ``fontsize`` [pt]) centred at ``xy`` [m]."""
     patch = block_patch(xy, block, cell_size)
     patch.set_zorder(zorder)
     ax.add_patch(patch)
@@ -207,9 +204,9 @@ def draw_block(
         float(xy[1]),
         block.id,
         ha="center",
-        va="center",
-        fontsize=6.5,
-        color="white" if block.owner is Owner.ROBOT else "black",
+        va="center_baseline",
+        fontsize=fontsize,
+        color=block_text_color(block.owner),
         fontweight="bold",
         zorder=zorder + 0.1,
     )
@@ -221,6 +218,7 @@ def draw_blocks(
     geometry: TableGeometry,
     state: BoardState,
     skip: Iterable[str] = (),
+    fontsize: float = DEFAULT_FONTSIZE,
 ) -> list:
     """Draw every block of ``state`` at its cell or slot, except the ids in ``skip``.
 
@@ -229,6 +227,7 @@ def draw_blocks(
         geometry: the table geometry.
         state: the board state to show.
         skip: ids of blocks not to draw here (e.g. held blocks, drawn at the hand instead).
+        fontsize: block-id size [pt].
 
     Returns:
         The artists added (a patch and a text per block).
@@ -238,7 +237,8 @@ def draw_blocks(
     for b in state.blocks:
         if b.id in skip:
             continue
-        out += draw_block(ax, geometry.location_xy(b.location), b, geometry.cell_size)
+        xy = geometry.location_xy(b.location)
+        out += draw_block(ax, xy, b, geometry.cell_size, fontsize=fontsize)
     return out
 
 
@@ -249,6 +249,7 @@ def draw_board(
     labels: bool = True,
     skip: Iterable[str] = (),
     frame: bool = True,
+    fontsize: float | None = None,
 ) -> list:
     """Draw the whole board (grid, slots, destinations, labels and blocks) on ``ax``.
 
@@ -259,19 +260,34 @@ def draw_board(
         labels: draw row letters, column numbers and slot names.
         skip: block ids not to draw (see :func:`draw_blocks`).
         frame: set equal aspect, hide the axis and frame the board (:func:`board_extent`).
+        fontsize: block-id size [pt]; None sizes the labels to the cells as the axes show
+            them (:func:`label_fontsize`; with ``frame``), else ``DEFAULT_FONTSIZE``.
 
     Returns:
         The artists added. Block patches carry the gid ``block-<id>``.
     """
-    out = draw_grid(ax, geometry, state, labels=labels)
-    out += draw_blocks(ax, geometry, state, skip=skip)
     if frame:
         x0, x1, y0, y1 = board_extent(geometry)
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
         ax.set_aspect("equal")
         ax.axis("off")
+    if fontsize is None:
+        fontsize = _fit_fontsize(ax, geometry) if frame else DEFAULT_FONTSIZE
+    out = draw_grid(ax, geometry, state, labels=labels, fontsize=fontsize)
+    out += draw_blocks(ax, geometry, state, skip=skip, fontsize=fontsize)
     return out
+
+
+def _fit_fontsize(ax: Axes, geometry: TableGeometry) -> float:
+    """:func:`label_fontsize` for the cell size [px] at which ``ax`` (equal aspect) shows
+    the board's extent."""
+    x0, x1, y0, y1 = board_extent(geometry)
+    fig = ax.figure
+    pos = ax.get_position()
+    w_px, h_px = pos.width * fig.bbox.width, pos.height * fig.bbox.height
+    scale = min(w_px / (x1 - x0), h_px / (y1 - y0))  # [px / m]
+    return label_fontsize(geometry.cell_size * scale, fig.dpi)
 
 
 def block_patches(ax: Axes) -> list:
@@ -288,6 +304,9 @@ def board_figure(
 ) -> Figure:
     """A figure of the board of ``layout`` (its initial state unless ``state`` is given).
 
+    The board spans the full width; a title line above and a legend line below take fixed
+    heights, so the table fills the rest of the picture.
+
     Args:
         layout: the layout (geometry, initial state, name).
         state: the state to draw; default ``layout.state``.
@@ -303,27 +322,45 @@ def board_figure(
     from matplotlib.patches import Patch
 
     state = layout.state if state is None else state
-    x0, x1, y0, y1 = board_extent(layout.geometry)
-    top, bottom = 0.09, 0.11  # fractions of the height for the title and the legend
-    height_in = width_in * (y1 - y0) / (x1 - x0) / (1 - top - bottom)
-    fig = Figure(figsize=(width_in, round(height_in * dpi) / dpi), dpi=dpi)
+    g = layout.geometry
+    x0, x1, y0, y1 = board_extent(g)
+    cell_px = width_in * dpi * g.cell_size / (x1 - x0)
+    fontsize = label_fontsize(cell_px, dpi)
+    board_in = width_in * (y1 - y0) / (x1 - x0)
+    top_in = bottom_in = 2.4 * fontsize / 72  # one line of text each, with some room
+    height_in = round((board_in + top_in + bottom_in) * dpi) / dpi
+    fig = Figure(figsize=(width_in, height_in), dpi=dpi)
     FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.0, bottom, 1.0, 1 - top - bottom))
-    draw_board(ax, layout.geometry, state)
-    ax.set_title(title if title is not None else f"layout {layout.name!r}", fontsize=10)
+    ax = fig.add_axes((0.0, bottom_in / height_in, 1.0, board_in / height_in))
+    draw_board(ax, g, state, fontsize=fontsize)
+    fig.text(
+        0.5,
+        1 - 0.5 * top_in / height_in,
+        title if title is not None else f"layout {layout.name!r}",
+        ha="center",
+        va="center",
+        fontsize=1.3 * fontsize,
+        color=palette.TEXT,
+    )
     handles = [
-        Patch(facecolor=style.ROBOT_BLOCK, edgecolor=style.BLOCK_EDGE, label="robot block"),
-        Patch(facecolor=style.HUMAN_BLOCK, edgecolor=style.BLOCK_EDGE, label="human block"),
-        Patch(facecolor=style.ROBOT_ROW, edgecolor=style.GRID_LINE, label="robot's row"),
+        Patch(facecolor=palette.ROBOT_BLOCK, edgecolor=palette.BLOCK_EDGE, label="robot block"),
+        Patch(facecolor=palette.HUMAN_BLOCK, edgecolor=palette.BLOCK_EDGE, label="human block"),
+        Patch(facecolor=palette.ROBOT_ROW, edgecolor=palette.GRID_LINE, label="robot's row"),
         Patch(
-            facecolor=style.SLOT_FILL,
-            edgecolor=style.LABEL,
+            facecolor=palette.SLOT_FILL,
+            edgecolor=palette.LABEL,
             linestyle="--",
             label="human slots",
         ),
     ]
     fig.legend(
-        handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False, borderaxespad=0.3
+        handles=handles,
+        loc="center",
+        bbox_to_anchor=(0.5, 0.5 * bottom_in / height_in),
+        ncol=4,
+        fontsize=fontsize,
+        frameon=False,
+        borderaxespad=0.0,
     )
     return fig
 
@@ -350,11 +387,13 @@ __all__ = [
     "block_color",
     "block_patch",
     "block_patches",
+    "block_text_color",
     "board_extent",
     "board_figure",
     "draw_block",
     "draw_blocks",
     "draw_board",
     "draw_grid",
+    "label_fontsize",
     "save_board_png",
 ]

@@ -2,7 +2,8 @@
 
 A *condition* is a scenario (``layout``: easy / hard) crossed with a robot mode (``robot``:
 task-oriented / supportive). Boxes are grouped by scenario along x and coloured by robot mode;
-the individual runs are overlaid as small dots and, when given, the paper's Table I means as
+the individual runs are overlaid as a jittered strip of points (a zero-spread box is a thick
+line in its colour) and, when given, the paper's Table I means as
 black diamonds. pandas and matplotlib are imported inside the functions.
 """
 
@@ -15,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sharedtable.errors import SharedTableError
-from sharedtable.viz import style
+from sharedtable.viz import palette
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -66,6 +67,36 @@ def check_results(df: pd.DataFrame, metrics: Sequence[str]) -> None:
             raise SharedTableError(f"results column {m!r} is not numeric")
 
 
+def _box_with_points(
+    ax: Any, vals: np.ndarray, x: float, width: float, color: str, rng: np.random.Generator
+) -> None:
+    """One box at ``x`` (``width`` in axis units) with its points as a jittered strip."""
+    bp = ax.boxplot(
+        [vals],
+        positions=[x],
+        widths=width,
+        patch_artist=True,
+        showfliers=False,
+        medianprops={"color": palette.MEDIAN, "linewidth": 1.4, "zorder": 4},
+    )
+    for box in bp["boxes"]:
+        box.set(facecolor=color, alpha=0.75, edgecolor=palette.MEDIAN)
+    q1, q3 = np.percentile(vals, [25, 75])
+    if q3 - q1 <= 1e-12 * max(1.0, abs(q1)):  # zero spread: the box is a line, make it thick
+        ax.hlines(q1, x - width / 2, x + width / 2, colors=color, linewidth=6, zorder=3)
+    jitter = rng.uniform(-0.35, 0.35, vals.size) * width
+    ax.scatter(
+        x + jitter,
+        vals,
+        s=14,
+        color=color,
+        edgecolors=palette.MEDIAN,
+        linewidths=0.5,
+        alpha=0.9,
+        zorder=5,
+    )
+
+
 def boxplot_metric(
     df: pd.DataFrame,
     metric: str,
@@ -74,8 +105,13 @@ def boxplot_metric(
     title: str | None = None,
     figsize: tuple[float, float] = (5.0, 3.8),
     dpi: float = 120,
+    rng: np.random.Generator | None = None,
 ) -> Path:
     """Write a box-and-whisker plot of ``metric`` per condition to a PNG file.
+
+    Every box shows its runs as a jittered strip of points in the condition's colour; a
+    condition whose runs all have one value (zero spread) is drawn as a thick line in its
+    colour, so it never disappears.
 
     Args:
         df: one row per episode with columns ``layout``, ``robot`` and ``metric``.
@@ -86,6 +122,8 @@ def boxplot_metric(
         title: the plot title (default: none).
         figsize: figure size [in].
         dpi: resolution [dots per inch].
+        rng: draws the points' horizontal jitter (default: seeded with 0, so a plot is
+            reproducible).
 
     Returns:
         The path written.
@@ -106,10 +144,8 @@ def boxplot_metric(
     fig = Figure(figsize=figsize, dpi=dpi)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    fallback = ["#c44e52", "#8172b2", "#937860", "#da8bc3"]
-    colors = {
-        r: style.MODE_COLORS.get(r, fallback[k % len(fallback)]) for k, r in enumerate(robots)
-    }
+    colors = {r: palette.mode_color(r, k) for k, r in enumerate(robots)}
+    rng = np.random.default_rng(0) if rng is None else rng
     paper_drawn = False
     for i, lay in enumerate(layouts):
         for j, rob in enumerate(robots):
@@ -117,30 +153,11 @@ def boxplot_metric(
             sel = df[(df["layout"].astype(str) == lay) & (df["robot"].astype(str) == rob)]
             vals = sel[metric].dropna().to_numpy(dtype=float)
             if vals.size:
-                bp = ax.boxplot(
-                    [vals],
-                    positions=[x],
-                    widths=0.8 * width,
-                    patch_artist=True,
-                    showfliers=False,
-                    medianprops={"color": "black", "linewidth": 1.2},
-                )
-                for box in bp["boxes"]:
-                    box.set(facecolor=colors[rob], alpha=0.75, edgecolor="black")
-                jitter = np.linspace(-0.25, 0.25, vals.size) * width if vals.size > 1 else [0.0]
-                ax.scatter(
-                    x + np.asarray(jitter),
-                    vals,
-                    s=8,
-                    color="black",
-                    alpha=0.5,
-                    zorder=3,
-                    linewidths=0,
-                )
+                _box_with_points(ax, vals, x, 0.8 * width, colors[rob], rng)
             ref = (paper or {}).get((lay, rob), {}).get(metric)
             if ref is not None:
                 ax.scatter(
-                    [x], [ref], marker="D", s=30, color=style.PAPER_MARKER, zorder=4, linewidths=0
+                    [x], [ref], marker="D", s=30, color=palette.PAPER_MARKER, zorder=4, linewidths=0
                 )
                 paper_drawn = True
     ax.set_xticks(range(len(layouts)))
@@ -152,7 +169,9 @@ def boxplot_metric(
     if title:
         ax.set_title(title, fontsize=10)
     handles: list[Any] = [
-        Patch(facecolor=colors[r], alpha=0.75, edgecolor="black", label=style.MODE_LABELS.get(r, r))
+        Patch(
+            facecolor=colors[r], alpha=0.75, edgecolor="black", label=palette.MODE_LABELS.get(r, r)
+        )
         for r in robots
     ]
     if paper_drawn:
@@ -162,7 +181,7 @@ def boxplot_metric(
                 [],
                 marker="D",
                 linestyle="none",
-                color=style.PAPER_MARKER,
+                color=palette.PAPER_MARKER,
                 label="paper (Table I mean)",
             )
         )

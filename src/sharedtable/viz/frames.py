@@ -1,0 +1,436 @@
+"""Frames of an episode as RGB images: the static board drawn once, the moving parts per frame.
+
+:class:`FrameView` frames the table and both arm bases, so the table fills the picture: the
+grid spans the full width, and the caption sits in the free corners above and below the grid
+(beside the arm bases). Arm parts beyond a base (an elbow swung behind it) are cut at the
+picture's edge. The size is a multiple of 16 pixels (video codecs want that).
+
+:class:`FrameRenderer` draws with matplotlib's Agg renderer and Pillow:
+
+* once per episode: the grid, slots, destinations, labels and arm names (the *grid* layer);
+* once per distinct board state: the blocks on top of it (the *board* layer);
+* per frame: a copy of the board layer, the cell of a held block restored from the grid layer,
+  then the safety zone, the arms, the held blocks and the caption's boxes, drawn straight
+  with the Agg renderer (no artists), and the caption's text with Pillow.
+
+So a frame is a pure function of one logged step (and the caption): two steps with the same
+state, joint angles and caption give identical pixels, and pixels away from the moving parts
+and the caption are the board layer's. matplotlib and Pillow are imported inside this module's
+functions only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sharedtable.board import BoardState, Owner
+from sharedtable.viz import palette
+
+if TYPE_CHECKING:  # pragma: no cover
+    from PIL import Image
+
+    from sharedtable.layout import Layout
+
+DPI = 100.0  # [px / in] of the Agg canvas (font sizes in points follow from it)
+BEHIND_BASE_M = 0.03  # [m] shown beyond each arm base
+SIZE_MULTIPLE = 16  # [px] width and height are multiples of this (video macro blocks)
+CAPTION_PAD_PX = 4
+DASHES = (3.0, 2.0)  # [pt] the resume outline's dash pattern
+STOP_BORDER_PX = 3
+
+
+@dataclass(frozen=True)
+class FrameView:
+    """The part of the table frame a picture shows and its pixel size.
+
+    Attributes:
+        x0, x1, y0, y1: the extent [m] (table frame: x along the columns, y to the robot).
+        width_px, height_px: the picture's size [px]; both are multiples of 16.
+    """
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+    width_px: int
+    height_px: int
+
+    @property
+    def scale(self) -> float:
+        """[px / m] (the same along x and y)."""
+        return self.width_px / (self.x1 - self.x0)
+
+    def to_display(self, xy: np.ndarray) -> np.ndarray:
+        """Agg display coordinates [px] (origin bottom left, y up) of points ``xy`` [m]."""
+        xy = np.asarray(xy, dtype=float)
+        return np.stack([(xy[..., 0] - self.x0), (xy[..., 1] - self.y0)], -1) * self.scale
+
+    def to_image(self, xy: Sequence[float]) -> tuple[float, float]:
+        """Image coordinates [px] (origin top left, y down) of one point ``xy`` [m]."""
+        return (
+            (float(xy[0]) - self.x0) * self.scale,
+            (self.y1 - float(xy[1])) * self.scale,
+        )
+
+
+def frame_view(layout: Layout, width_px: int = 480) -> FrameView:
+    """The view of ``layout``: the board (with labels and slots) and both arm bases.
+
+    The width is ``width_px`` rounded to a multiple of 16; the height follows the extent's
+    aspect ratio, rounded up to a multiple of 16 by widening the extent equally at the top and
+    the bottom.
+    """
+    from sharedtable.viz.board import board_extent
+
+    g = layout.geometry
+    x0, x1, y0, y1 = board_extent(g)
+    pad = 1.3 * g.link_radius + BEHIND_BASE_M
+    for o in Owner:
+        by = g.arm(o).base_xy[1]
+        y0, y1 = min(y0, by - pad), max(y1, by + pad)
+    width = max(SIZE_MULTIPLE, int(round(width_px / SIZE_MULTIPLE)) * SIZE_MULTIPLE)
+    scale = width / (x1 - x0)
+    height = int(math.ceil(scale * (y1 - y0) / SIZE_MULTIPLE)) * SIZE_MULTIPLE
+    extra = (height / scale - (y1 - y0)) / 2
+    return FrameView(x0, x1, y0 - extra, y1 + extra, width, height)
+
+
+@lru_cache(maxsize=8)
+def _font(bold: bool, size_px: int) -> Any:
+    """A DejaVu Sans font (matplotlib's) of ``size_px`` pixels for Pillow."""
+    from matplotlib import font_manager
+    from PIL import ImageFont
+
+    prop = font_manager.FontProperties(family="DejaVu Sans", weight="bold" if bold else "normal")
+    return ImageFont.truetype(font_manager.findfont(prop), size_px)
+
+
+@lru_cache(maxsize=1024)
+def _text_mask(text: str, bold: bool, size_px: int, anchor: str) -> tuple[Any, tuple[int, int]]:
+    """The coverage mask ("L" image) of ``text`` and its offset [px] from the anchor point.
+
+    Captions repeat from frame to frame (phases, counters), so each string is rasterised once.
+    """
+    from PIL import Image, ImageDraw
+
+    font = _font(bold, size_px)
+    left, top, right, bottom = font.getbbox(text, anchor=anchor)
+    mask = Image.new("L", (max(1, right - left), max(1, bottom - top)))
+    ImageDraw.Draw(mask).text((-left, -top), text, font=font, fill=255, anchor=anchor)
+    return mask, (left, top)
+
+
+def paste_text(
+    im: Image.Image,
+    xy: tuple[float, float],
+    text: str,
+    color: str,
+    size_px: int,
+    bold: bool = False,
+    anchor: str = "la",
+) -> None:
+    """Draw ``text`` on ``im`` at ``xy`` [image px] (Pillow anchor, e.g. ``"la"``, ``"mm"``)."""
+    mask, (dx, dy) = _text_mask(text, bold, size_px, anchor)
+    im.paste(palette.rgb(color), (round(xy[0]) + dx, round(xy[1]) + dy), mask)
+
+
+@lru_cache(maxsize=1024)
+def _text_width(text: str, bold: bool, size_px: int) -> int:
+    """[px] advance width of ``text``."""
+    return math.ceil(_font(bold, size_px).getlength(text))
+
+
+def _rgba(color: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
+    r, g, b = palette.rgb(color)
+    return (r / 255, g / 255, b / 255, alpha)
+
+
+@dataclass(frozen=True)
+class Caption:
+    """The text of one frame, by corner; each corner is a tuple of lines (first line bold
+    in the top left). ``stop`` shows the red STOP badge and frame border."""
+
+    top_left: tuple[str, ...] = ()
+    top_right: tuple[str, ...] = ()
+    bottom_left: tuple[str, ...] = ()
+    bottom_right: tuple[str, ...] = ()
+    stop: bool = False
+
+
+class FrameRenderer:
+    """Renders the frames of one episode on one layout (see the module docstring).
+
+    Args:
+        layout: the layout the episode ran on.
+        stop_distance_m: width of the robot's safety zone [m] (the monitor's stop distance).
+        resume_distance_m: the dashed outline's distance [m], or None for no outline.
+        width_px: the picture's width [px] (see :func:`frame_view`).
+    """
+
+    def __init__(
+        self,
+        layout: Layout,
+        stop_distance_m: float,
+        resume_distance_m: float | None = None,
+        width_px: int = 480,
+    ) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from matplotlib.patches import Rectangle
+
+        from sharedtable.viz.board import draw_grid, label_fontsize
+
+        self.layout = layout
+        self.geometry = layout.geometry
+        self.view = v = frame_view(layout, width_px)
+        self.stop_distance_m = stop_distance_m
+        self.resume_distance_m = resume_distance_m
+        g = self.geometry
+        self.cell_px = g.cell_size * v.scale
+        self.fontsize = label_fontsize(self.cell_px, DPI)  # [pt] block ids
+        self.text_px = max(11, round(self.fontsize * DPI / 72))  # [px] caption and held ids
+        fig = Figure(figsize=(v.width_px / DPI, v.height_px / DPI), dpi=DPI)
+        self._canvas = FigureCanvasAgg(fig)
+        fig.patch.set_facecolor(palette.BACKGROUND)
+        ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+        ax.set_xlim(v.x0, v.x1)
+        ax.set_ylim(v.y0, v.y1)
+        ax.axis("off")
+        self._fig, self._ax = fig, ax
+        draw_grid(ax, g, layout.state, labels=True, fontsize=self.fontsize)
+        for o in Owner:  # the bases (shoulders) and the arm names beside them, under the arms
+            bx, by = g.arm(o).base_xy
+            r = g.link_radius
+            ax.add_patch(
+                Rectangle((bx - r, by - r), 2 * r, 2 * r, facecolor=palette.ARM_EDGE, lw=0)
+            )
+            ax.text(
+                bx + 1.8 * g.link_radius,
+                by,
+                o.value,
+                ha="left",
+                va="center",
+                fontsize=self.fontsize,
+                color=palette.LABEL,
+            )
+        self._canvas.draw()
+        self._renderer = self._canvas.get_renderer()
+        self._buf = np.asarray(self._canvas.buffer_rgba())
+        self.grid_layer = self._buf.copy()
+        self._layers: dict[BoardState, np.ndarray] = {}
+        self._last: tuple[BoardState, np.ndarray] | None = None
+
+    # ---------------------------------------------------------------- layers
+    def board_layer(self, state: BoardState) -> np.ndarray:
+        """The RGBA raster (H, W, 4) of the grid with ``state``'s blocks (cached per state).
+
+        A new state is drawn from the last one: the cells of the blocks that changed are
+        restored from the grid layer and those blocks drawn again. A block's pixels stay
+        inside its cell, so this gives the same pixels as drawing every block afresh.
+        """
+        layer = self._layers.get(state)
+        if layer is not None:
+            return layer
+        from sharedtable.viz.board import draw_block
+
+        g = self.geometry
+        if self._last is None:
+            self._buf[...] = self.grid_layer
+            old, new = [], list(state.blocks)
+        else:
+            last_state, last_layer = self._last
+            self._buf[...] = last_layer
+            before = {b.id: b for b in last_state.blocks}
+            now = {b.id for b in state.blocks}
+            new = [b for b in state.blocks if before.get(b.id) != b]
+            old = [before[b.id] for b in new if b.id in before]
+            old += [b for b in last_state.blocks if b.id not in now]
+        for b in old:
+            rows, cols = self._cell_slice(g.location_xy(b.location))
+            self._buf[rows, cols] = self.grid_layer[rows, cols]
+        for b in new:
+            xy = g.location_xy(b.location)
+            for a in draw_block(self._ax, xy, b, g.cell_size, fontsize=self.fontsize):
+                a.draw(self._renderer)
+                a.remove()
+        layer = self._layers[state] = self._buf.copy()
+        self._last = (state, layer)
+        return layer
+
+    def _cell_slice(self, xy: Sequence[float]) -> tuple[slice, slice]:
+        """Rows and columns [px] of the cell centred at ``xy`` [m]."""
+        cx, cy = self.view.to_image(xy)
+        h = self.cell_px / 2
+        r0, r1 = max(0, math.floor(cy - h)), math.ceil(cy + h)
+        c0, c1 = max(0, math.floor(cx - h)), math.ceil(cx + h)
+        return slice(r0, r1), slice(c0, c1)
+
+    # --------------------------------------------------------------- drawing
+    def _draw(
+        self,
+        polygons: Sequence[np.ndarray],
+        face: str | None,
+        alpha: float = 1.0,
+        edge: str | None = None,
+        linewidth_pt: float = 0.0,
+        dashes: tuple[float, ...] | None = None,
+    ) -> None:
+        """Fill (and/or stroke) closed ``polygons`` [m] as one compound path."""
+        from matplotlib.path import Path as MplPath
+        from matplotlib.transforms import IdentityTransform
+
+        verts, codes = [], []
+        for poly in polygons:
+            p = self.view.to_display(poly)
+            verts += [p, p[:1]]
+            codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(p) - 1) + [MplPath.CLOSEPOLY]
+        gc = self._renderer.new_gc()
+        gc.set_antialiased(True)
+        gc.set_alpha(alpha)
+        gc.set_joinstyle("round")
+        gc.set_linewidth(linewidth_pt if edge else 0.0)
+        gc.set_foreground(_rgba(edge or face or palette.TEXT), isRGBA=True)
+        if dashes:
+            gc.set_dashes(0, list(dashes))
+        rgb_face = _rgba(face) if face else None
+        self._renderer.draw_path(
+            gc, MplPath(np.concatenate(verts), codes), IdentityTransform(), rgb_face
+        )
+        gc.restore()
+
+    def _capsules(self, owner: Owner, q: Sequence[float], grow_m: float = 0.0) -> list[np.ndarray]:
+        from sharedtable.viz.arms import capsule_polygon
+
+        arm = self.geometry.arm(owner)
+        pts = arm.fk(np.asarray(q, dtype=float))
+        return [capsule_polygon(pts[i], pts[i + 1], arm.radius + grow_m) for i in range(2)]
+
+    def _square(self, xy: Sequence[float], side_m: float) -> np.ndarray:
+        x, y, h = float(xy[0]), float(xy[1]), side_m / 2
+        return np.array([(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)])
+
+    def _circle(self, xy: Sequence[float], r_m: float, n: int = 12) -> np.ndarray:
+        t = np.linspace(0, 2 * math.pi, n, endpoint=False)
+        return np.stack([xy[0] + r_m * np.cos(t), xy[1] + r_m * np.sin(t)], -1)
+
+    def _draw_arm(self, owner: Owner, q: Sequence[float]) -> None:
+        from sharedtable.viz.arms import arm_color
+
+        arm = self.geometry.arm(owner)
+        r = arm.radius
+        pts = arm.fk(np.asarray(q, dtype=float))
+        self._draw(
+            self._capsules(owner, q), arm_color(owner), edge=palette.ARM_EDGE, linewidth_pt=0.8
+        )
+        self._draw(
+            [self._circle(pts[1], 0.45 * r), self._circle(pts[2], 0.35 * r)],
+            palette.JOINT,
+            edge=palette.ARM_EDGE,
+            linewidth_pt=0.6,
+        )
+
+    def frame(self, step: Mapping[str, Any], caption: Caption | None = None) -> Image.Image:
+        """The RGB picture of one logged step (see :mod:`sharedtable.viz.animation`)."""
+        from PIL import Image
+
+        from sharedtable.viz.arms import zone_alpha, zone_color
+        from sharedtable.viz.board import BLOCK_FRACTION, block_color, block_text_color
+
+        g = self.geometry
+        state: BoardState = step["state"]
+        held = {Owner.ROBOT: step.get("robot_holds"), Owner.HUMAN: step.get("human_holds")}
+        q = {Owner.ROBOT: step["q_robot"], Owner.HUMAN: step["q_human"]}
+        self._buf[...] = self.board_layer(state)
+        for bid in held.values():
+            if bid is not None:  # the held block is drawn at the hand, not in its cell
+                rows, cols = self._cell_slice(g.location_xy(state.block(bid).location))
+                self._buf[rows, cols] = self.grid_layer[rows, cols]
+        self._draw(
+            self._capsules(Owner.ROBOT, q[Owner.ROBOT], self.stop_distance_m),
+            zone_color(step),
+            alpha=zone_alpha(step),
+        )
+        if self.resume_distance_m is not None and step.get("stopped"):
+            self._draw(
+                self._capsules(Owner.ROBOT, q[Owner.ROBOT], self.resume_distance_m),
+                None,
+                alpha=0.8,
+                edge=zone_color(step),
+                linewidth_pt=0.7,
+                dashes=DASHES,
+            )
+        labels = []
+        for owner in (Owner.HUMAN, Owner.ROBOT):
+            self._draw_arm(owner, q[owner])
+            if held[owner] is not None:
+                block = state.block(held[owner])
+                hand = g.arm(owner).hand(np.asarray(q[owner], dtype=float))
+                self._draw(
+                    [self._square(hand, BLOCK_FRACTION * g.cell_size)],
+                    block_color(block.owner),
+                    edge=palette.BLOCK_EDGE,
+                    linewidth_pt=0.7,
+                )
+                labels.append((hand, block.id, block_text_color(block.owner)))
+        caption = caption or Caption()
+        boxes = self._caption_boxes(caption)
+        for (x0, y0, x1, y1), _, _ in boxes:
+            region = self._buf[y0:y1, x0:x1, :3]
+            a = palette.CAPTION_BOX_ALPHA
+            box = np.asarray(palette.rgb(palette.CAPTION_BOX), dtype=float)
+            region[...] = (region * (1 - a) + box * a + 0.5).astype(np.uint8)
+        if caption.stop:  # a red frame border
+            red, b = palette.rgb(palette.ZONE_STOPPED), STOP_BORDER_PX
+            for edge in (np.s_[:b], np.s_[-b:]):
+                self._buf[edge, :, :3] = red
+                self._buf[:, edge, :3] = red
+        size = (self.view.width_px, self.view.height_px)
+        im = Image.frombytes("RGB", size, self._buf, "raw", "RGBX")  # drops alpha, copies
+        for hand, text, color in labels:
+            paste_text(im, self.view.to_image(hand), text, color, self.text_px, True, "mm")
+        for _, (x, y), lines in boxes:
+            for text, bold, color in lines:
+                paste_text(im, (x, y), text, color, self.text_px, bold)
+                y += self._line_height()
+        return im
+
+    # --------------------------------------------------------------- caption
+    def _line_height(self) -> int:
+        return self.text_px + 3
+
+    def _caption_boxes(
+        self, caption: Caption
+    ) -> list[tuple[tuple[int, int, int, int], tuple, list]]:
+        """Boxes ``(x0, y0, x1, y1)`` [image px] with their text origin and styled lines."""
+        w, h = self.view.width_px, self.view.height_px
+        lh, pad = self._line_height(), CAPTION_PAD_PX
+        out = []
+        corners = (
+            (caption.top_left, False, False),
+            (caption.top_right, True, False),
+            (caption.bottom_left, False, True),
+            (caption.bottom_right, True, True),
+        )
+        for k, (lines, right, bottom) in enumerate(corners):
+            if not lines:
+                continue
+            styled = []
+            for i, text in enumerate(lines):
+                strong = (k == 0 and i == 0) or text.isupper()
+                color = palette.ZONE_STOPPED if text.isupper() else palette.TEXT
+                styled.append((text, strong, color))
+            tw = max(_text_width(t, b, self.text_px) for t, b, _ in styled)
+            bw, bh = tw + 2 * pad, lh * len(lines) + 2 * pad - 3
+            x0 = w - bw - pad if right else pad
+            y0 = h - bh - pad if bottom else pad
+            out.append(((x0, y0, x0 + bw, y0 + bh), (x0 + pad, y0 + pad), styled))
+        return out
+
+
+__all__ = ["Caption", "FrameRenderer", "FrameView", "frame_view"]

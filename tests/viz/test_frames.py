@@ -1,0 +1,152 @@
+import numpy as np
+import pytest
+from viz_helpers import near, rgb
+
+from sharedtable.board import Owner
+from sharedtable.geometry import segment_distance
+from sharedtable.viz import palette
+from sharedtable.viz.board import MIN_LABEL_PX, board_extent
+from sharedtable.viz.frames import Caption, FrameRenderer, frame_view
+
+
+def pixel_xy(view):
+    """Table-frame coordinates [m] of every pixel centre, (H, W, 2)."""
+    cols = view.x0 + (np.arange(view.width_px) + 0.5) / view.scale
+    rows = view.y1 - (np.arange(view.height_px) + 0.5) / view.scale
+    return np.stack(np.meshgrid(cols, rows), -1)
+
+
+def near_arm(view, arm, q, dist_m):
+    """Mask of the pixels within ``dist_m`` of the arm's link axes at ``q``."""
+    p = pixel_xy(view)
+    pts = arm.fk(np.asarray(q, dtype=float))
+    d = np.minimum(segment_distance(p, p, pts[0], pts[1]), segment_distance(p, p, pts[1], pts[2]))
+    return d <= dist_m
+
+
+def moving_step(world):
+    """A step where the robot moves and is not stopped, and no block is held."""
+    for s in world.steps[10:]:
+        if s["robot_phase"] == "reach" and not s["stopped"] and not s["robot_holds"]:
+            if not s["human_holds"]:
+                return s
+    raise AssertionError("no such step")
+
+
+@pytest.mark.parametrize("name", ["fig2", "easy", "hard"])
+def test_the_table_fills_the_frame(layouts, name):
+    lay = layouts[name]
+    v = frame_view(lay, 480)
+    assert v.width_px == 480 and v.height_px % 16 == 0
+    x0, x1, _, _ = board_extent(lay.geometry)
+    assert (v.x0, v.x1) == (x0, x1)  # the grid and its labels span the whole width
+    g = lay.geometry
+    grid_w = 2 * g.half_width * v.scale
+    assert grid_w >= 0.9 * v.width_px
+    for o in Owner:  # both bases (shoulders) are in the picture
+        bx, by = g.arm(o).base_xy
+        assert v.y0 < by - g.link_radius and by + g.link_radius < v.y1
+    # the grid covers at least a third of the picture (it was a corner before)
+    grid_area = grid_w * 2 * g.half_depth * v.scale
+    assert grid_area >= 0.35 * v.width_px * v.height_px
+
+
+def test_labels_are_legible(fig2_renderer):
+    r = fig2_renderer
+    assert r.text_px >= 11
+    assert r.fontsize * 100 / 72 >= MIN_LABEL_PX
+    # row letters are drawn left of the grid: dark text pixels in that margin
+    g, v = r.geometry, r.view
+    margin_cols = int((-g.half_width - v.x0) * v.scale)
+    px = r.grid_layer[..., :3].astype(int)
+    dark = np.all(px < 120, axis=-1)
+    assert dark[:, :margin_cols].sum() > 7 * 10  # seven letters A..G
+
+
+def test_same_step_gives_identical_frames(fig2_episode, fig2_renderer):
+    _, world = fig2_episode
+    s = moving_step(world)
+    cap = Caption(top_left=("fig2", "t = 1.00 s"))
+    first = rgb(fig2_renderer.frame(s, cap))
+    for other in world.steps[::40]:  # draw other frames (other board layers) in between
+        fig2_renderer.frame(other, cap)
+    assert np.array_equal(first, rgb(fig2_renderer.frame(s, cap)))
+
+
+def test_a_new_clock_changes_only_its_caption(fig2_episode, fig2_renderer):
+    _, world = fig2_episode
+    s = moving_step(world)
+    r = fig2_renderer
+    a = rgb(r.frame(s, Caption(top_left=("fig2", "t = 1.00 s"))))
+    b = rgb(r.frame(s, Caption(top_left=("fig2", "t = 9.87 s"))))
+    diff = np.any(a != b, axis=-1)
+    rows, cols = np.nonzero(diff)
+    assert diff.sum() > 10
+    assert rows.max() < 2 * (r.text_px + 3) + 12 and cols.max() < r.view.width_px // 2
+
+
+def test_moving_the_robot_changes_only_pixels_near_it(fig2_episode, fig2_renderer):
+    _, world = fig2_episode
+    r = fig2_renderer
+    s = moving_step(world)
+    q0 = s["q_robot"]
+    q1 = (q0[0] + 0.3, q0[1] - 0.2)
+    cap = Caption(top_left=("fig2",))
+    a = rgb(r.frame(s, cap))
+    b = rgb(r.frame(dict(s, q_robot=q1), cap))
+    diff = np.any(a != b, axis=-1)
+    arm = r.geometry.arm(Owner.ROBOT)
+    reach = arm.radius + r.stop_distance_m + 2.0 / r.view.scale  # zone, plus 2 px of AA
+    allowed = near_arm(r.view, arm, q0, reach) | near_arm(r.view, arm, q1, reach)
+    assert diff.sum() > 2000  # the arm and its zone moved
+    assert not np.any(diff & ~allowed)  # nothing else changed (the human arm included)
+
+
+def test_incremental_board_layers_equal_fresh_ones(fig2_episode, fig2_renderer):
+    lay, world = fig2_episode
+    states = list(dict.fromkeys(s["state"] for s in world.steps))
+    assert len(states) >= 4
+    warm = fig2_renderer
+    for state in [*states, states[0], states[-1]]:  # in order, then jumps back and forth
+        fresh = FrameRenderer(lay, warm.stop_distance_m, warm.resume_distance_m)
+        assert np.array_equal(warm.board_layer(state), fresh.board_layer(state))
+
+
+def test_a_held_block_is_drawn_at_the_hand_not_in_its_cell(fig2_episode, fig2_renderer):
+    _, world = fig2_episode
+    r = fig2_renderer
+    s = next(st for st in world.steps if st["robot_holds"] and st["robot_phase"] == "carry")
+    block = s["state"].block(s["robot_holds"])
+    px = rgb(r.frame(s))
+    cx, cy = r.view.to_image(r.geometry.location_xy(block.location))
+    # the block's cell shows the table (unless an arm passes over it)
+    cell = px[int(cy) - 3 : int(cy) + 4, int(cx) - 3 : int(cx) + 4]
+    grid = r.grid_layer[int(cy) - 3 : int(cy) + 4, int(cx) - 3 : int(cx) + 4, :3].astype(int)
+    arm_over = near_arm(r.view, r.geometry.arm(Owner.HUMAN), s["q_human"], 0.05) | near_arm(
+        r.view, r.geometry.arm(Owner.ROBOT), s["q_robot"], 0.05
+    )
+    if not arm_over[int(cy), int(cx)]:
+        assert np.array_equal(cell, grid)
+    hx, hy = r.view.to_image(r.geometry.arm(Owner.ROBOT).hand(np.asarray(s["q_robot"])))
+    h = int(0.3 * r.cell_px)
+    square = px[int(hy) - h : int(hy) + h, int(hx) - h : int(hx) + h]
+    assert near(square, palette.ROBOT_BLOCK, 30).mean() > 0.4
+
+
+def test_the_elbows_are_drawn_where_the_log_puts_them(fig2_episode, fig2_renderer):
+    """The renderer draws the logged joint angles through the arm's own forward kinematics."""
+    _, world = fig2_episode
+    r = fig2_renderer
+    v = r.view
+    checked = 0
+    for s in world.steps[::3]:
+        if s["clearance_m"] < 0.15 or s["robot_holds"] or s["human_holds"]:
+            continue
+        px = rgb(r.frame(s))
+        for o in Owner:
+            elbow = r.geometry.arm(o).fk(np.asarray(s[f"q_{o.value}"]))[1]
+            x, y = v.to_image(elbow)
+            if 8 < x < v.width_px - 8 and 40 < y < v.height_px - 40:
+                assert near(px[int(y), int(x)][None], palette.JOINT, 40).all(), (s["t"], o)
+                checked += 1
+    assert checked >= 10
