@@ -55,7 +55,9 @@ def reproduce(
     md = markdown(summary)
     (out / "summary.md").write_text(f"# {exp.name}: reproduction of Table I\n\n{md}")
     if plots or animations:
-        _pictures(exp, df, out, plots, animations, jobs)
+        from sharedtable.viz.pictures import write_pictures
+
+        write_pictures(exp, df, out, plots, animations, jobs, progress=not as_json)
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
@@ -64,35 +66,3 @@ def reproduce(
         f"results: {out / 'results.parquet'} ({len(df)} runs, {n_new} new); "
         f"summary: {out / 'summary.md'}"
     )
-
-
-def _pictures(exp, df, out: Path, plots: bool, animations: bool, jobs: int = 1) -> None:
-    """Box plots, board pictures and one animation per condition (matplotlib)."""
-    from sharedtable.layout import load_layout
-
-    paper = {
-        k: {"task_time_s": v.task_time_s[0], "safety_stops": v.safety_stops[0]}
-        for k, v in exp.paper_values().items()
-    }
-    if plots:
-        from sharedtable.viz.board import save_board_png
-        from sharedtable.viz.plots import plot_results
-
-        plot_results(df, out, paper=paper)
-        for name in exp.spec.layouts:
-            save_board_png(load_layout(name), out / f"board_{name}.png")
-    if animations:
-        from concurrent.futures import ProcessPoolExecutor
-
-        from sharedtable.experiments.runner import animate_condition
-
-        todo = [
-            (c, exp.spec.first_seed, out / f"episode_{c.layout}_{c.robot}.gif")
-            for c in exp.conditions()
-        ]
-        if jobs > 1 and len(todo) > 1:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                list(pool.map(animate_condition, *zip(*todo, strict=True)))
-        else:
-            for t in todo:
-                animate_condition(*t)

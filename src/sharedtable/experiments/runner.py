@@ -46,17 +46,6 @@ def execute_run(run: Run, experiment: str = "") -> dict:
     return row
 
 
-def animate_condition(condition, seed: int, path: Path) -> Path:
-    """Simulate one episode of a condition with a step log and write its animation."""
-    from sharedtable.sim.world import simulate_episode
-    from sharedtable.viz.animation import animate_episode
-
-    c = condition
-    lay = _layout(c.layout)
-    world, _ = simulate_episode(lay, c.robot, c.human, c.planner, seed, c.config, log_steps=True)
-    return animate_episode(lay, world.steps, path, config=c.config, max_frames=120, title=c.label)
-
-
 def run_experiment(exp: Experiment, out_dir: Path, jobs: int = 1, progress: bool = True) -> tuple:
     """Run every run of ``exp`` not yet in ``out_dir/results.parquet``.
 

@@ -1,0 +1,230 @@
+"""The pictures of an experiment: box plots, board pictures and one animation per condition.
+
+:func:`write_pictures` is what ``sharedtable reproduce`` calls after the runs. Animations are
+the expensive part, so each one is keyed by a SHA-256 of everything that determines it
+(:func:`animation_inputs`: the layout's content, the condition, the seed, the simulator's
+parameters, the package's version and code, and the rendering options) and skipped when
+its file already holds exactly that (:mod:`sharedtable.viz.cache`). The others are drawn in
+``jobs`` worker processes. Progress goes to stderr.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from sharedtable.errors import SharedTableError
+from sharedtable.viz.animation import DEFAULT_FPS, MAX_FRAMES, PLAYBACK_SPEED
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+    from sharedtable.experiments.spec import Condition, Experiment
+    from sharedtable.layout import Layout
+
+
+@dataclass(frozen=True)
+class AnimationOptions:
+    """How an experiment's animations are drawn (part of their cache key).
+
+    Attributes:
+        fps: frames per second [1/s].
+        speed: playback speed (simulated seconds per second of animation).
+        max_frames: frame budget of one animation.
+        width_px: picture width [px].
+        suffix: ``.gif``, ``.mp4`` or ``.webm``.
+    """
+
+    fps: float = DEFAULT_FPS
+    speed: float = PLAYBACK_SPEED
+    max_frames: int = MAX_FRAMES
+    width_px: int = 480
+    suffix: str = ".gif"
+
+
+@dataclass
+class PicturesReport:
+    """What :func:`write_pictures` did: files written, and animations kept as they were."""
+
+    written: list[Path] = field(default_factory=list)
+    cached: list[Path] = field(default_factory=list)
+
+
+def animation_path(out_dir: Path, layout: Layout, condition: Condition, suffix: str) -> Path:
+    """``OUT/episode_<layout name>_<robot>[_<human>]<suffix>`` (the human only if not the
+    default ``closest``)."""
+    human = "" if condition.human == "closest" else f"_{condition.human}"
+    return Path(out_dir) / f"episode_{layout.name}_{condition.robot}{human}{suffix}"
+
+
+def animation_inputs(
+    layout: Layout, condition: Condition, seed: int, options: AnimationOptions
+) -> dict[str, Any]:
+    """Everything that determines an animation (its cache key's content)."""
+    from sharedtable import __version__
+    from sharedtable.viz.cache import code_digest
+
+    return {
+        "layout": layout.to_dict(),
+        "robot": condition.robot,
+        "human": condition.human,
+        "planner": condition.planner,
+        "seed": int(seed),
+        "sim": condition.config.model_dump(),
+        "version": __version__,
+        "code": code_digest(),
+        "render": dataclasses.asdict(options) | {"title": condition.label},
+    }
+
+
+def animate_condition(
+    condition: Condition,
+    seed: int,
+    path: Path,
+    options: AnimationOptions | None = None,
+    digest: str | None = None,
+    inputs: dict[str, Any] | None = None,
+) -> Path:
+    """Simulate one episode of ``condition`` with a step log and write its animation.
+
+    When ``digest`` is given, the inputs are recorded beside the file
+    (:func:`sharedtable.viz.cache.record`) once it is complete.
+    """
+    from sharedtable.layout import load_layout
+    from sharedtable.sim.world import simulate_episode
+    from sharedtable.viz.animation import animate_episode
+    from sharedtable.viz.cache import record
+
+    opts = options or AnimationOptions()
+    c = condition
+    lay = load_layout(c.layout)
+    world, _ = simulate_episode(lay, c.robot, c.human, c.planner, seed, c.config, log_steps=True)
+    animate_episode(
+        lay,
+        world.steps,
+        path,
+        fps=opts.fps,
+        speed=opts.speed,
+        max_frames=opts.max_frames,
+        width_px=opts.width_px,
+        config=c.config,
+        title=c.label,
+    )
+    if digest is not None:
+        record(path, digest, inputs or {})
+    return path
+
+
+def write_pictures(
+    experiment: Experiment,
+    results_df: pd.DataFrame,
+    out_dir: str | Path,
+    plots: bool = True,
+    animations: bool = True,
+    jobs: int = 1,
+    progress: bool = True,
+    options: AnimationOptions | None = None,
+) -> PicturesReport:
+    """Write an experiment's pictures into ``out_dir``.
+
+    Args:
+        experiment: the experiment (its layouts, conditions, first seed, paper values).
+        results_df: its results (one row per run; see :func:`sharedtable.viz.plots.plot_results`).
+        out_dir: the output folder (exists).
+        plots: write ``task_time.png``, ``safety_stops.png`` and ``board_<layout>.png``.
+        animations: write ``episode_<layout>_<robot>.gif``, one per condition, of the first
+            seed; those whose inputs did not change are kept.
+        jobs: worker processes for the animations.
+        progress: show progress bars on stderr.
+        options: how animations are drawn (default :class:`AnimationOptions`).
+
+    Returns:
+        The files written and the animations kept.
+    """
+    from sharedtable.layout import load_layout
+    from sharedtable.viz.progress import stderr_progress
+
+    out = Path(out_dir)
+    opts = options or AnimationOptions()
+    report = PicturesReport()
+    layouts = {name: load_layout(name) for name in experiment.spec.layouts}
+    names = [lay.name for lay in layouts.values()]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise SharedTableError(f"two layouts of the experiment are named {dup[0]!r}")
+    todo = _stale_animations(experiment, out, layouts, opts, report) if animations else []
+    workers = max(1, min(jobs, len(todo)))
+    pool, futures = None, []
+    if workers > 1:
+        # Fork the workers before any progress thread exists, with matplotlib loaded once.
+        import matplotlib.backends.backend_agg  # noqa: F401
+        import matplotlib.figure  # noqa: F401
+
+        pool = ProcessPoolExecutor(max_workers=workers)
+        futures = [pool.submit(animate_condition, *job) for job in todo]
+    try:
+        with stderr_progress(progress) as bar:
+            if plots:
+                _plots(experiment, results_df, out, layouts, bar, report)
+            if animations:
+                kept = f", {len(report.cached)} unchanged" if report.cached else ""
+                task = bar.add_task(f"animations ({len(todo)} to draw{kept})", total=len(todo))
+                if pool is None:
+                    for job in todo:
+                        report.written.append(animate_condition(*job))
+                        bar.advance(task)
+                for fut in as_completed(futures):
+                    report.written.append(fut.result())
+                    bar.advance(task)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return report
+
+
+def _plots(experiment, df, out: Path, layouts: dict, bar, report: PicturesReport) -> None:
+    from sharedtable.viz.board import save_board_png
+    from sharedtable.viz.plots import plot_results
+
+    task = bar.add_task("plots", total=2 + len(layouts))
+    paper = {
+        k: {"task_time_s": v.task_time_s[0], "safety_stops": v.safety_stops[0]}
+        for k, v in experiment.paper_values().items()
+    }
+    report.written += plot_results(df, out, paper=paper)
+    bar.advance(task, 2)
+    for lay in layouts.values():
+        report.written.append(save_board_png(lay, out / f"board_{lay.name}.png"))
+        bar.advance(task)
+
+
+def _stale_animations(experiment, out: Path, layouts, opts, report) -> list[tuple]:
+    """The animation jobs whose file does not hold their inputs (the others go to
+    ``report.cached``)."""
+    from sharedtable.viz.cache import inputs_digest, is_fresh
+
+    seed = experiment.spec.first_seed
+    todo = []
+    for c in experiment.conditions():
+        lay = layouts[c.layout]
+        path = animation_path(out, lay, c, opts.suffix)
+        inputs = animation_inputs(lay, c, seed, opts)
+        digest = inputs_digest(inputs)
+        if is_fresh(path, digest):
+            report.cached.append(path)
+        else:
+            todo.append((c, seed, path, opts, digest, inputs))
+    return todo
+
+
+__all__ = [
+    "AnimationOptions",
+    "PicturesReport",
+    "animate_condition",
+    "animation_inputs",
+    "animation_path",
+    "write_pictures",
+]

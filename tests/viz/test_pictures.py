@@ -1,0 +1,116 @@
+import json
+
+import pytest
+
+from sharedtable.experiments.spec import load_experiment
+from sharedtable.viz import cache, pictures
+
+
+@pytest.fixture
+def experiment(tmp_path):
+    """A one-condition experiment on a copy of the fig2 layout (so the test may edit it)."""
+    from sharedtable.layout import layout_to_toml, load_layout
+
+    lay_path = tmp_path / "tiny_layout.toml"
+    lay_path.write_text(
+        layout_to_toml(load_layout("fig2")).replace('name = "fig2"', 'name = "tiny"')
+    )
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(
+        f'name = "tiny"\nruns = 1\nlayouts = ["{lay_path}"]\nrobots = ["task-oriented"]\n'
+        "[sim]\nmax_episode_s = 30.0\n"
+    )
+    return spec, lay_path
+
+
+def draw(spec, out, jobs=1, **kw):
+    exp = load_experiment(spec)
+    return pictures.write_pictures(exp, None, out, plots=False, jobs=jobs, progress=False, **kw)
+
+
+def forbid_simulation(monkeypatch):
+    import sharedtable.sim.world as world
+
+    def boom(*a, **k):
+        raise AssertionError("simulated although nothing changed")
+
+    monkeypatch.setattr(world, "simulate_episode", boom)
+
+
+def test_unchanged_inputs_skip_the_animation(experiment, tmp_path, monkeypatch):
+    spec, _ = experiment
+    out = tmp_path / "out"
+    out.mkdir()
+    first = draw(spec, out)
+    gif = out / "episode_tiny_task-oriented.gif"
+    assert first.written == [gif] and not first.cached
+    side = json.loads(cache.sidecar_path(gif).read_text())
+    assert side["inputs"]["seed"] == 0 and side["inputs"]["layout"]["name"] == "tiny"
+    before = gif.read_bytes()
+    forbid_simulation(monkeypatch)
+    second = draw(spec, out)
+    assert second.cached == [gif] and not second.written
+    assert gif.read_bytes() == before
+
+
+def test_changed_inputs_redraw(experiment, tmp_path, monkeypatch):
+    spec, lay_path = experiment
+    out = tmp_path / "out"
+    out.mkdir()
+    draw(spec, out)
+    gif = out / "episode_tiny_task-oriented.gif"
+    # a layout with the same name but another block position
+    lay_path.write_text(lay_path.read_text().replace('at = "B13"', 'at = "B12"'))
+    assert draw(spec, out).written == [gif]
+    # other rendering options
+    assert draw(spec, out, options=pictures.AnimationOptions(fps=10)).written == [gif]
+    # the same again: nothing to do
+    assert draw(spec, out, options=pictures.AnimationOptions(fps=10)).cached == [gif]
+    # a file that was damaged (or replaced) is drawn again
+    gif.write_bytes(gif.read_bytes()[:100])
+    assert draw(spec, out, options=pictures.AnimationOptions(fps=10)).written == [gif]
+
+
+def test_sim_parameters_and_seed_are_in_the_key(layouts):
+    from sharedtable.experiments.spec import Condition
+    from sharedtable.sim.config import SimConfig
+
+    lay = layouts["fig2"]
+    opts = pictures.AnimationOptions()
+    c = Condition("fig2", "supportive", "closest", "exact", SimConfig())
+    base = cache.inputs_digest(pictures.animation_inputs(lay, c, 0, opts))
+    assert base == cache.inputs_digest(pictures.animation_inputs(lay, c, 0, opts))
+    other_cfg = Condition("fig2", "supportive", "closest", "exact", SimConfig(stop_distance_m=0.07))
+    variants = [
+        pictures.animation_inputs(lay, c, 1, opts),
+        pictures.animation_inputs(lay, other_cfg, 0, opts),
+        pictures.animation_inputs(lay, c, 0, pictures.AnimationOptions(suffix=".mp4")),
+        pictures.animation_inputs(layouts["easy"], c, 0, opts),
+    ]
+    assert len({base} | {cache.inputs_digest(v) for v in variants}) == 1 + len(variants)
+
+
+def test_sidecar_from_elsewhere_is_not_trusted(tmp_path):
+    pic = tmp_path / "p.gif"
+    pic.write_bytes(b"GIF89a...")
+    cache.record(pic, "abc", {"x": 1})
+    assert cache.is_fresh(pic, "abc") and not cache.is_fresh(pic, "abd")
+    cache.sidecar_path(pic).write_text("not json")
+    assert not cache.is_fresh(pic, "abc")
+
+
+def test_worker_processes_draw_each_condition_once(experiment, tmp_path):
+    spec, _ = experiment
+    spec.write_text(
+        spec.read_text().replace(
+            'robots = ["task-oriented"]', 'robots = ["task-oriented", "supportive"]'
+        )
+    )
+    out = tmp_path / "out"
+    out.mkdir()
+    first = draw(spec, out, jobs=2)
+    names = sorted(p.name for p in first.written)
+    assert names == ["episode_tiny_supportive.gif", "episode_tiny_task-oriented.gif"]
+    for p in first.written:
+        assert cache.sidecar_path(p).is_file()
+    assert sorted(p.name for p in draw(spec, out, jobs=2).cached) == names
