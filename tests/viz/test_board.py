@@ -49,10 +49,16 @@ def test_skip_and_placed_blocks(layouts):
 
 
 def test_import_does_not_load_matplotlib():
+    modules = ", ".join(
+        f"sharedtable.viz.{m}"
+        for m in ("animation", "plots", "frames", "encode", "cache", "pictures", "progress")
+    )
+    heavy = ("matplotlib", "pandas", "PIL", "imageio_ffmpeg", "rich.progress")
     code = (
-        "import sys, sharedtable.viz, sharedtable.viz.animation, sharedtable.viz.plots;"
+        f"import sys, sharedtable.viz, {modules};"
         "from sharedtable.cli import run;"
         "assert run(['--help']) == 0;"
-        "assert 'matplotlib' not in sys.modules and 'pandas' not in sys.modules"
+        f"loaded = [m for m in {heavy!r} if m in sys.modules];"
+        "assert not loaded, loaded"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
