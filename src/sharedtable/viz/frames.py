@@ -7,7 +7,8 @@ picture's edge. The size is a multiple of 16 pixels (video codecs want that).
 
 :class:`FrameRenderer` draws with matplotlib's Agg renderer and Pillow:
 
-* once per episode: the grid, slots, destinations, labels and arm names (the *grid* layer);
+* once per episode: the grid, slots, destinations, labels, arm bases and their names (the
+  *grid* layer);
 * once per distinct board state: the blocks on top of it (the *board* layer);
 * per frame: a copy of the board layer, the cell of a held block restored from the grid layer,
   then the safety zone, the arms, the held blocks and the caption's boxes, drawn straight
@@ -30,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sharedtable.board import BoardState, Owner
+from sharedtable.errors import SharedTableError
 from sharedtable.viz import palette
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -40,6 +42,7 @@ if TYPE_CHECKING:  # pragma: no cover
 DPI = 100.0  # [px / in] of the Agg canvas (font sizes in points follow from it)
 BEHIND_BASE_M = 0.03  # [m] shown beyond each arm base
 SIZE_MULTIPLE = 16  # [px] width and height are multiples of this (video macro blocks)
+MIN_WIDTH_PX = 320  # narrower, a block's outline would reach into the next cell
 CAPTION_PAD_PX = 4
 DASHES = (3.0, 2.0)  # [pt] the resume outline's dash pattern
 STOP_BORDER_PX = 3
@@ -88,6 +91,8 @@ def frame_view(layout: Layout, width_px: int = 480) -> FrameView:
     """
     from sharedtable.viz.board import board_extent
 
+    if not width_px >= MIN_WIDTH_PX:
+        raise SharedTableError(f"a frame must be at least {MIN_WIDTH_PX} px wide, got {width_px}")
     g = layout.geometry
     x0, x1, y0, y1 = board_extent(g)
     pad = 1.3 * g.link_radius + BEHIND_BASE_M
@@ -153,8 +158,9 @@ def _rgba(color: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
 
 @dataclass(frozen=True)
 class Caption:
-    """The text of one frame, by corner; each corner is a tuple of lines (first line bold
-    in the top left). ``stop`` shows the red STOP badge and frame border."""
+    """The text of one frame, by corner; each corner is a tuple of lines. The first line of
+    the top left is bold; an upper-case line (an alert) is bold red. ``stop`` draws a red
+    border around the frame."""
 
     top_left: tuple[str, ...] = ()
     top_right: tuple[str, ...] = ()
