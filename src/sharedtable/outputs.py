@@ -1,32 +1,34 @@
 """Output paths, checked before any work is done, and files written so that nothing is lost.
 
 Every command that writes a file or a folder calls :func:`output_file` or :func:`output_dir`
-first: a bad path (a folder where a file is expected, a file in the way of a folder, an
-existing file without ``--force``, a suffix the command cannot write) is a one-line
-:class:`~sharedtable.errors.SharedTableError` before the command runs, not a traceback after.
-Missing parent folders are created. :func:`write_text` replaces a file atomically.
+first, so a bad path costs one ``error:`` line and no computation. The rules, the same for every
+command:
+
+* the parent folder of an output must exist (a mistyped path creates no stray folders);
+* a folder is not a file, and a file is not a folder;
+* an existing file is overwritten only with ``--force``;
+* a file is written through a temporary file and a rename (:func:`write_bytes`,
+  :func:`write_text`), so an interrupted write never leaves half a file or destroys the
+  previous one; an output folder is created if its parent exists.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from sharedtable.errors import SharedTableError
 
 
-def _make_parent(path: Path) -> None:
+def _check_parent(path: Path, option: str) -> None:
     parent = path.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise SharedTableError(f"cannot write {path}: {parent} is a file, not a folder") from None
-    except OSError as exc:
-        raise SharedTableError(f"cannot create folder {parent}: {exc.strerror}") from None
+    if not parent.exists():
+        raise SharedTableError(f"{option} {path}: folder {parent} does not exist; create it first")
     if not parent.is_dir():
-        raise SharedTableError(f"cannot write {path}: {parent} is not a folder")
-    if not os.access(parent, os.W_OK):
-        raise SharedTableError(f"cannot write {path}: folder {parent} is not writable")
+        raise SharedTableError(f"{option} {path}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise SharedTableError(f"{option} {path}: folder {parent} is not writable")
 
 
 def output_file(
@@ -35,7 +37,7 @@ def output_file(
     suffixes: tuple[str, ...] | None = None,
     option: str = "--out",
 ) -> Path:
-    """A file path the command may write (checked, parent folder created).
+    """A file path the command may write (see the module docstring).
 
     Args:
         path: the requested output file.
@@ -44,7 +46,7 @@ def output_file(
         option: the option that named it (for messages).
 
     Raises:
-        SharedTableError: the path is a folder, has a wrong suffix, or exists without ``force``.
+        SharedTableError: one line naming the problem.
     """
     path = Path(path)
     if path.is_dir():
@@ -53,16 +55,16 @@ def output_file(
         raise SharedTableError(
             f"{option} {path}: the file name must end in one of {', '.join(suffixes)}"
         )
+    _check_parent(path, option)
     if path.exists() and not force:
         raise SharedTableError(f"{path} exists; pass --force to overwrite it")
-    _make_parent(path)
     return path
 
 
 def output_dir(
     path: str | Path, force: bool = False, names: tuple[str, ...] = (), option: str = "--out"
 ) -> Path:
-    """A folder the command may write into (created if missing).
+    """A folder the command may write into (created if missing; see the module docstring).
 
     Args:
         path: the requested folder.
@@ -71,36 +73,49 @@ def output_dir(
         option: the option that named it (for messages).
 
     Raises:
-        SharedTableError: a file is in the way, one of ``names`` exists without ``force``, or
-            the folder cannot be created or written.
+        SharedTableError: one line naming the problem.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise SharedTableError(f"{option} {path} is a file; give a folder")
-    existing = [path / n for n in names if (path / n).exists()]
-    if existing and not force:
-        raise SharedTableError(f"{existing[0]} exists; pass --force to overwrite it")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise SharedTableError(f"cannot create folder {path}: a file is in the way") from None
-    except OSError as exc:
-        raise SharedTableError(f"cannot create folder {path}: {exc.strerror}") from None
-    if not os.access(path, os.W_OK):
-        raise SharedTableError(f"folder {path} is not writable")
+    if not path.exists():
+        _check_parent(path, option)
+        try:
+            path.mkdir()
+        except OSError as exc:
+            raise SharedTableError(f"cannot create folder {path}: {exc.strerror}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise SharedTableError(f"{option} {path}: folder is not writable")
+    for name in names:
+        target = path / name
+        if target.is_dir():
+            raise SharedTableError(f"{target} is a folder; expected a file name")
+        if target.exists() and not force:
+            raise SharedTableError(f"{target} exists; pass --force to overwrite it")
     return path
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (a temporary file, then a rename).
+def write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (a temporary file in the same folder, a rename).
 
     Raises:
         SharedTableError: the write failed (disk full, permissions); ``path`` is unchanged.
     """
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
+        handle, temporary = tempfile.mkstemp(
+            dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+        )
+        try:
+            with os.fdopen(handle, "wb") as out:
+                out.write(data)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise SharedTableError(f"cannot write {path}: {exc.strerror}") from None
+        raise SharedTableError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`write_bytes`)."""
+    write_bytes(path, text.encode("utf-8"))

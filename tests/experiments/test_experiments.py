@@ -81,7 +81,7 @@ def test_stale_rows_are_not_reused(tmp_path):
     lay_b.write_text(lay_b.read_text().replace('at = "B13"', 'at = "B14"'))
     second = run_experiment(load_experiment(spec), out, progress=False)
     assert (second.executed, second.reused) == (2, 2)
-    changed = second.results[second.results["layout"] == str(lay_b)]
+    changed = second.results[second.results["layout"] == "b"]
     assert set(changed["layout_hash"]) != set(
         first.results[first.results["layout"] == str(lay_b)]["layout_hash"]
     )

@@ -196,11 +196,11 @@ def _png_header_claiming(path, width, height):
         "calibrate-huge",
         "perceive-no-suffix",
         "perceive-out-is-folder",
-        "perceive-parent-is-file",
+        "perceive-missing-parent",
         "perceive-bad-max-frames",
         "demo-negative-seed",
         "demo-out-is-file",
-        "demo-parent-is-file",
+        "demo-missing-parent",
         "calibrate-out-is-folder",
         "calibrate-bad-square",
         "perceive-no-device",
@@ -228,9 +228,8 @@ def test_bad_inputs_give_one_error_line(case, layout_scene, tmp_path, capsys):
         argv, expect = [*perceive, "-o", str(tmp_path / "annotated")], "must end in"
     elif case == "perceive-out-is-folder":
         argv, expect = [*perceive, "--out", str(tmp_path)], "is a folder"
-    elif case == "perceive-parent-is-file":
-        (tmp_path / "no").write_text("")  # a file where the parent folder should be
-        argv, expect = [*perceive, "-o", str(tmp_path / "no" / "a.png")], "not a folder"
+    elif case == "perceive-missing-parent":
+        argv, expect = [*perceive, "-o", str(tmp_path / "no" / "a.png")], "does not exist"
     elif case == "perceive-bad-max-frames":
         argv, expect = [*perceive, "--max-frames", "0"], "--max-frames"
     elif case == "demo-negative-seed":
@@ -238,9 +237,8 @@ def test_bad_inputs_give_one_error_line(case, layout_scene, tmp_path, capsys):
     elif case == "demo-out-is-file":
         (tmp_path / "f").write_text("")
         argv, expect = ["perception-demo", "-o", str(tmp_path / "f")], "is a file"
-    elif case == "demo-parent-is-file":
-        (tmp_path / "no").write_text("")
-        argv, expect = ["perception-demo", "-o", str(tmp_path / "no" / "demo")], "cannot create"
+    elif case == "demo-missing-parent":
+        argv, expect = ["perception-demo", "-o", str(tmp_path / "no" / "demo")], "does not exist"
     elif case == "calibrate-out-is-folder":
         argv, expect = ["calibrate", scene, "-o", str(tmp_path)], "is a folder"
     elif case == "perceive-no-device":  # OpenCV's own warning must not reach stderr

@@ -62,7 +62,7 @@ def test_example_refuses_to_overwrite_without_force(example_csv, capsys):
     before = example_csv.read_bytes()
     assert run(["study", "example", "-o", str(example_csv)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ") and "already exists; use --force" in err
+    assert err.startswith("error: ") and "exists; pass --force" in err
     assert example_csv.read_bytes() == before
     assert (
         run(
@@ -182,7 +182,7 @@ def test_analyze_out_writes_the_report_and_refuses_to_overwrite(example_csv, tmp
     assert (out / "fig5_objective.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     capsys.readouterr()
     assert run(["analyze", str(example_csv), "--out", str(out)]) == 2
-    assert "already exists; use --force" in capsys.readouterr().err
+    assert "exists; pass --force" in capsys.readouterr().err
     assert (
         run(
             [
@@ -228,7 +228,7 @@ def test_form_exports_markdown_and_html(tmp_path, capsys):
     assert target.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     capsys.readouterr()
     assert run(["study", "form", "--format", "html", "-o", str(target)]) == 2
-    assert "already exists" in capsys.readouterr().err
+    assert "exists; pass --force" in capsys.readouterr().err
     assert run(["study", "form", "--format", "html", "-o", str(target), "--force"]) == 0
     assert run(["study", "form", "--format", "pdf"]) == 2
     assert "unknown form format 'pdf'" in capsys.readouterr().err
@@ -289,11 +289,11 @@ def test_bad_output_paths_are_one_error_line_and_change_nothing(example_csv, tmp
     existing.write_text("keep me", encoding="utf-8")
     cases = [
         (["study", "example", "-o", str(tmp_path / "missing" / "x.csv")], "does not exist"),
-        (["study", "example", "-o", str(folder)], "is a folder; expected a file name"),
-        (["study", "example", "-o", str(existing)], "already exists; use --force"),
+        (["study", "example", "-o", str(folder)], "is a folder; give a file name"),
+        (["study", "example", "-o", str(existing)], "exists; pass --force"),
         (["study", "form", "-o", str(folder)], "is a folder"),
         (["study", "form", "-o", str(tmp_path / "no" / "form.md")], "does not exist"),
-        (["analyze", str(example_csv), "-o", str(existing)], "is a file; expected a folder"),
+        (["analyze", str(example_csv), "-o", str(existing)], "is a file; give a folder"),
         (["analyze", str(example_csv), "-o", str(tmp_path / "no" / "report")], "does not exist"),
         (["analyze", str(folder)], "unsupported file type"),
     ]

@@ -221,7 +221,7 @@ def test_reading_errors(tmp_path, trials):
 
 def test_write_refuses_to_overwrite(trials, tmp_path):
     path = write_trials(trials, tmp_path / "log.csv")
-    with pytest.raises(SharedTableError, match="already exists; use --force"):
+    with pytest.raises(SharedTableError, match="exists; pass --force"):
         write_trials(trials, path)
     write_trials(trials, path, force=True)
 

@@ -40,8 +40,8 @@ from sharedtable.cli import study as _study  # noqa: E402,F401
 def run(argv: list[str] | None = None) -> int:
     """Run the CLI on ``argv`` and return the exit status.
 
-    Every failure is one line, ``error: <message>``, on stderr (a bad flag adds a second line
-    pointing at ``--help``); never a traceback:
+    Every failure is one line, ``error: <message>``, on stderr (a bad flag's ends with a pointer
+    to ``--help``); never a traceback:
 
     * 2: bad input (a :class:`~sharedtable.errors.SharedTableError`, a bad flag or value);
     * 1: the environment failed (an ``OSError``: disk full, permissions);
@@ -64,10 +64,9 @@ def run(argv: list[str] | None = None) -> int:
         if type(exc).__name__ == "NoArgsIsHelpError":  # bare command: its help
             exc.show()
             return 2
-        typer.echo(f"error: {exc.format_message()}", err=True)
         ctx = getattr(exc, "ctx", None)
-        if ctx is not None:
-            typer.echo(f"(see: {ctx.command_path} --help)", err=True)
+        hint = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
+        typer.echo(f"error: {exc.format_message()}{hint}", err=True)
         return 2
     except Exit as exc:
         return int(exc.exit_code)

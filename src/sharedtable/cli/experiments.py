@@ -82,7 +82,9 @@ def reproduce(
     md = markdown(summary)
     write_text(out / "summary.md", f"# {exp.name}: reproduction of Table I\n\n{md}")
     if plots or animations:
-        _pictures(exp, df, out, plots, animations, report.jobs)
+        from sharedtable.viz.pictures import write_pictures
+
+        write_pictures(exp, df, out, plots, animations, report.jobs, progress=not as_json)
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
@@ -92,51 +94,3 @@ def reproduce(
         f"{report.reused} reused); summary: {out / 'summary.md'}",
         err=True,
     )
-
-
-def animate_condition(condition, seed: int, path: Path) -> Path:
-    """Simulate one episode of a condition with a step log and write its animation."""
-    from sharedtable.sim.world import simulate_episode
-    from sharedtable.viz.animation import animate_episode
-
-    c = condition
-    lay = c.load_layout()
-    world, _ = simulate_episode(
-        lay,
-        c.robot_agent.policy,
-        c.human_agent.policy,
-        c.planner,
-        seed,
-        c.config,
-        log_steps=True,
-        robot_options=c.robot_agent.options,
-        human_options=c.human_agent.options,
-    )
-    return animate_episode(lay, world.steps, path, config=c.config, max_frames=120, title=c.label)
-
-
-def _pictures(exp, df, out: Path, plots: bool, animations: bool, jobs: int = 1) -> None:
-    """Box plots, board pictures and one animation per condition (matplotlib)."""
-    paper = {
-        k: {"task_time_s": v.task_time_s[0], "safety_stops": v.safety_stops[0]}
-        for k, v in exp.paper_values().items()
-    }
-    if plots:
-        from sharedtable.viz.board import save_board_png
-        from sharedtable.viz.plots import plot_results
-
-        plot_results(df, out, paper=paper)
-        for c in exp.conditions()[:: max(1, len(exp.conditions()) // 8)][:8]:
-            lay = c.load_layout()
-            save_board_png(lay, out / f"board_{lay.name}.png")
-    if animations:
-        from concurrent.futures import ProcessPoolExecutor
-
-        conds = exp.conditions()[:8]
-        todo = [(c, exp.first_seed, out / f"episode_{c.layout}_{c.robot}.gif") for c in conds]
-        if jobs > 1 and len(todo) > 1:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                list(pool.map(animate_condition, *zip(*todo, strict=True)))
-        else:
-            for t in todo:
-                animate_condition(*t)

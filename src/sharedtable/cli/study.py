@@ -84,9 +84,9 @@ def analyze(
         raise fail(f"--bootstrap must be at least 1, got {n_boot}")
     folder = _out(out, output)
     if folder is not None:
-        from sharedtable.study.outputs import check_output_dir
+        from sharedtable.outputs import output_dir
 
-        check_output_dir(folder, [*REPORT_FILES, *FIGURE_FILES], force)
+        output_dir(folder, force, (*REPORT_FILES, *FIGURE_FILES))
     import numpy as np
 
     from sharedtable.study.analysis import analyze as run_analysis
@@ -99,7 +99,7 @@ def analyze(
     )
     payload = json.dumps(results.to_dict(), indent=2, allow_nan=False)
     if folder is not None:
-        from sharedtable.study.outputs import write_atomic
+        from sharedtable.outputs import write_bytes
         from sharedtable.study.plots import all_figures
         from sharedtable.study.questionnaire import load_questionnaire
         from sharedtable.study.report import render_html, render_markdown
@@ -107,11 +107,11 @@ def analyze(
         figures = all_figures(prepare(trials), load_questionnaire().scale_id)
         folder.mkdir(exist_ok=True)
         for name, png in figures.items():
-            write_atomic(folder / name, png)
+            write_bytes(folder / name, png)
         markdown = render_markdown(results, {n: n for n in figures})
-        write_atomic(folder / "report.md", markdown.encode("utf-8"))
-        write_atomic(folder / "report.html", render_html(results, figures).encode("utf-8"))
-        write_atomic(folder / "results.json", (payload + "\n").encode("utf-8"))
+        write_bytes(folder / "report.md", markdown.encode("utf-8"))
+        write_bytes(folder / "report.html", render_html(results, figures).encode("utf-8"))
+        write_bytes(folder / "results.json", (payload + "\n").encode("utf-8"))
         typer.echo(f"wrote {len(REPORT_FILES) + len(figures)} files to {folder}", err=as_json)
     if as_json:
         typer.echo(payload)
@@ -166,10 +166,10 @@ def example(
     _seed(seed)
     if participants < 3:
         raise fail(f"--participants must be at least 3, got {participants}")
-    from sharedtable.study.outputs import check_output_file
+    from sharedtable.outputs import output_file
     from sharedtable.study.schema import file_format
 
-    check_output_file(target, force)
+    output_file(target, force)
     file_format(target)
     from dataclasses import replace
 
@@ -216,17 +216,17 @@ def form(
 
     target = _out(out, output)
     if target is not None:
-        from sharedtable.study.outputs import check_output_file
+        from sharedtable.outputs import output_file
 
-        check_output_file(target, force)
+        output_file(target, force)
     q = load_questionnaire()
     text = scoring_key(q) if key else render_form(q, fmt)
     if target is None:
         typer.echo(text, nl=False)
         return
-    from sharedtable.study.outputs import write_atomic
+    from sharedtable.outputs import write_bytes
 
-    write_atomic(target, text.encode("utf-8"))
+    write_bytes(target, text.encode("utf-8"))
     typer.echo(f"wrote {target}")
 
 
@@ -308,19 +308,19 @@ def export(
     target = _out(out, output)
     if target is None:
         raise fail("give the target file with -o/--out FILE (.csv or .parquet)")
-    from sharedtable.study.outputs import check_output_file
+    from sharedtable.outputs import output_file
     from sharedtable.study.schema import file_format
 
-    check_output_file(target, force)
+    output_file(target, force)
     fmt = file_format(target)
     from sqlalchemy.exc import OperationalError
 
+    from sharedtable.outputs import write_bytes
     from sharedtable.server.db import make_engine, session_factory, transaction
     from sharedtable.server.export import export_frame
     from sharedtable.server.migrate import current_revision, head_revision
     from sharedtable.server.models import Study
     from sharedtable.server.studies import NotFound
-    from sharedtable.study.outputs import write_atomic
 
     engine = make_engine(db)
     try:
@@ -344,7 +344,7 @@ def export(
         buffer = io.BytesIO()
         frame.to_parquet(buffer, index=False)
         data = buffer.getvalue()
-    write_atomic(target, data)
+    write_bytes(target, data)
     typer.echo(f"wrote {len(frame)} trials of study {name!r} to {target}")
 
 

@@ -3,41 +3,67 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from sharedtable.cli import app
+from sharedtable.cli.options import (
+    ConfigOpt,
+    ForceOpt,
+    HumanOpt,
+    LayoutArg,
+    PlannerOpt,
+    RobotOpt,
+    SeedOpt,
+    SetOpt,
+    out_option,
+)
 
 
 @app.command()
 def render(
-    layout: str = typer.Argument(..., help="built-in layout name or path to a .toml file"),
-    robot: str = typer.Option("supportive", help="robot policy: task-oriented | supportive"),
-    human: str = typer.Option("closest", help="human policy: closest"),
-    planner: str = typer.Option("exact", help="exact | ompl-rrtstar | ompl-rrtconnect"),
-    seed: int = typer.Option(0, help="random seed (policies and planners)"),
-    out: Path = typer.Option(..., "--out", help="output file: .gif, .mp4 (ffmpeg) or .png"),
-    force: bool = typer.Option(False, "--force", help="overwrite an existing --out file"),
-    config: Path | None = typer.Option(None, "--config", help="TOML file of sim parameters"),
-    set_: list[str] = typer.Option([], "--set", help="override a sim parameter: key=value"),
-    fps: float = typer.Option(25.0, "--fps", help="animation frames per second"),
-    stride: int = typer.Option(0, "--stride", help="show every N-th step (0: at most 300)"),
+    layout: LayoutArg,
+    out: Annotated[Path, out_option("output file: .gif, .mp4, .webm or .png", "FILE")],
+    robot: RobotOpt = "supportive",
+    human: HumanOpt = "stochastic",
+    planner: PlannerOpt = "exact",
+    seed: SeedOpt = 0,
+    force: ForceOpt = False,
+    config: ConfigOpt = None,
+    set_: SetOpt = [],  # noqa: B006 (typer reads the default; it is never mutated)
+    fps: Annotated[
+        float, typer.Option(metavar="FPS", help="animation frames per second (1 to 50)")
+    ] = 15.0,
+    speed: Annotated[
+        float,
+        typer.Option(
+            metavar="X", help="playback speed: simulated seconds per second (when --stride 0)"
+        ),
+    ] = 2.0,
+    stride: Annotated[
+        int,
+        typer.Option(
+            min=0, metavar="N", help="show every N-th control step (0: by --speed, at most 300)"
+        ),
+    ] = 0,
+    progress: Annotated[bool, typer.Option(help="show progress on stderr")] = True,
 ) -> None:
-    """Animate one simulated episode (.gif / .mp4), or draw the layout's board (.png)."""
+    """Animate one simulated episode (.gif, .mp4, .webm) or draw the layout's board (.png)."""
+    import math
+
     from sharedtable.errors import SharedTableError
     from sharedtable.layout import load_layout
+    from sharedtable.outputs import output_file
+    from sharedtable.viz.encode import check_animation_path, check_fps
 
     suffix = out.suffix.lower()
-    if suffix not in (".gif", ".mp4", ".png"):
-        raise SharedTableError(
-            f"cannot write {out}: unknown suffix {out.suffix!r} (use .gif, .mp4 or .png)"
-        )
-    if out.exists() and not force:
-        raise SharedTableError(f"{out} exists; pass --force to overwrite it")
-    if stride < 0:
-        raise SharedTableError(f"--stride must be >= 0, got {stride}")
-    if fps <= 0:
-        raise SharedTableError(f"--fps must be > 0, got {fps}")
+    if suffix != ".png":
+        check_animation_path(out)  # unknown suffix, or video without imageio-ffmpeg
+    out = output_file(out, force)
+    fps = check_fps(fps)
+    if not (math.isfinite(speed) and 0 < speed <= 1000):
+        raise SharedTableError(f"--speed must be in (0, 1000], got {speed}")
     lay = load_layout(layout)
     if suffix == ".png":
         from sharedtable.viz.board import save_board_png
@@ -48,15 +74,33 @@ def render(
 
     from sharedtable.sim.config import load_config
     from sharedtable.sim.world import simulate_episode
-    from sharedtable.viz.animation import animate_episode, check_animation_path
+    from sharedtable.viz.animation import animate_episode
+    from sharedtable.viz.progress import stderr_progress
 
-    check_animation_path(out)  # MP4 without ffmpeg fails here, before the episode runs
     cfg = load_config(config, set_)
-    world, episode = simulate_episode(lay, robot, human, planner, seed, cfg, log_steps=True)
+    with stderr_progress(progress, transient=True) as bar:
+        sim_task = bar.add_task(f"simulating {lay.name}", total=None)
+        world, episode = simulate_episode(lay, robot, human, planner, seed, cfg, log_steps=True)
+        bar.update(sim_task, total=1, completed=1)
+        frames_task = bar.add_task(f"drawing {out.name}", total=None)
+
+        def advance(done: int, total: int) -> None:
+            bar.update(frames_task, completed=done, total=total)
+
+        animate_episode(
+            lay,
+            world.steps,
+            out,
+            fps=fps,
+            speed=speed,
+            stride=stride or None,
+            config=cfg,
+            title=f"{lay.name}: {robot} robot",
+            progress=advance,
+        )
     met = episode.metrics
-    title = f"{lay.name}: {robot} robot"
-    animate_episode(lay, world.steps, out, fps=fps, stride=stride or None, config=cfg, title=title)
+    size_kb = out.stat().st_size / 1024
     typer.echo(
-        f"wrote {out}: {len(world.steps)} steps, task time {met.task_time_s:.2f} s, "
-        f"{met.safety_stops} safety stops"
+        f"wrote {out} ({size_kb:.0f} KB): {len(world.steps)} steps, "
+        f"task time {met.task_time_s:.2f} s, safety stops: {met.safety_stops}"
     )

@@ -182,7 +182,8 @@ class Run:
         return {
             "run_id": self.run_id,
             "experiment": "",
-            "layout": c.layout,
+            "layout": c.load_layout().name,
+            "layout_source": c.layout,
             "layout_hash": digest(c.load_layout().to_dict(), 12),
             "robot": c.robot,
             "robot_policy": c.robot_agent.policy,
@@ -288,9 +289,15 @@ class Experiment:
         return Agent(name, v.policy, dict(v.options)) if v else Agent(name, name, {})
 
     def check_layouts(self) -> None:
-        """Load every layout once (a bad name or file is one error line before any run)."""
-        for name in self.layouts:
-            _cached_layout(name)
+        """Load every layout once (a bad name or file is one error line before any run), and
+        refuse two layouts with one name (results and pictures name a layout by its name)."""
+        names: dict[str, str] = {}
+        for source in self.layouts:
+            name = _cached_layout(source).name
+            if names.setdefault(name, source) != source:
+                raise SharedTableError(
+                    f"two layouts of the experiment are named {name!r}: {names[name]} and {source}"
+                )
 
     def conditions(self) -> list[Condition]:
         s = self.spec

@@ -11,17 +11,18 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from sharedtable.study.analysis import ROBOT_LABELS, factor_levels
+from sharedtable.viz import palette
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-# same as sharedtable.viz.palette
-TASK_ORIENTED_COLOR = "#4c72b0"  # blue, as the simulation plots (viz.style.MODE_COLORS)
-SUPPORTIVE_COLOR = "#55a868"  # green, as the simulation plots
+# The robot modes' colours are the project's one palette (the simulation plots use it too).
+TASK_ORIENTED_COLOR = palette.TASK_ORIENTED
+SUPPORTIVE_COLOR = palette.SUPPORTIVE
 
 COLORS = {"task-oriented": TASK_ORIENTED_COLOR, "supportive": SUPPORTIVE_COLOR}
 SCENARIO_COLORS = {"easy": "#f2c57c", "hard": "#c44e52"}
-EXTRA_COLORS = ("#8172b3", "#937860", "#da8bc3", "#8c8c8c", "#ccb974", "#64b5cd")
+EXTRA_COLORS = palette.EXTRA_MODES
 """Colours of levels the paper does not have (a third robot, a ``crossing`` scenario)."""
 
 

@@ -548,16 +548,16 @@ def write_trials(trials: pd.DataFrame, path: str | Path, force: bool = False) ->
     """
     import io
 
-    from sharedtable.study.outputs import check_output_file, write_atomic
+    from sharedtable.outputs import output_file, write_bytes
 
     file = Path(path)
     fmt = file_format(file)
-    check_output_file(file, force)
+    output_file(file, force)
     clean = validate_trials(trials, source="data to write")
     buffer = io.BytesIO()
     if fmt == "csv":
         buffer.write(clean.to_csv(index=False).encode("utf-8"))
     else:
         clean.to_parquet(buffer, index=False)
-    write_atomic(file, buffer.getvalue())
+    write_bytes(file, buffer.getvalue())
     return file
