@@ -91,6 +91,6 @@ def test_study_export_writes_csv_and_parquet_that_analyze_reads(client, db_url, 
     a, b = read_trials(csv_file), read_trials(parquet_file)
     assert len(a) == 12 and a["safety_stops"].tolist() == b["safety_stops"].tolist()
     assert run(["study", "export", "--db", db_url, "-o", str(csv_file)]) == 2
-    assert "already exists; use --force" in capsys.readouterr().err
+    assert "exists; pass --force" in capsys.readouterr().err
     assert run(["analyze", str(parquet_file), "--bootstrap", "20"]) == 0
     assert "N = 3 (12 trials)" in capsys.readouterr().out
