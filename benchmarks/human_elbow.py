@@ -11,8 +11,9 @@ base, towards the table) is negative.
 Part 1 (static) lists, per layout, the targets (cells and slots) for which the arm model's
 preferred IK branch (``ArmGeometry.choose_ik`` from the rest pose) puts the human's elbow
 behind the base, and the depth the other branch would give. Part 2 (episodes) replays seeded
-episodes of every robot policy against the closest-first human (``simulate_episode``, as
-``simulate`` and ``reproduce`` do) and counts the logged steps with the elbow behind the
+episodes of every robot policy against a human model (``--human``: ``stochastic``, whose elbow
+stays in front, or ``closest``, the paper's arm model; ``simulate_episode``, as ``simulate``
+and ``reproduce`` do) and counts the logged steps with the elbow behind the
 base, per episode and phase; the robot arm is counted too, for comparison.
 """
 
@@ -58,8 +59,8 @@ def static_report(layout) -> list[str]:
     return rows
 
 
-def episode_counts(layout, robot: str, seed: int) -> dict:
-    world, _ = simulate_episode(layout, robot, "closest", "exact", seed, log_steps=True)
+def episode_counts(layout, robot: str, seed: int, human: str) -> dict:
+    world, _ = simulate_episode(layout, robot, human, "exact", seed, log_steps=True)
     out = {}
     for owner in Owner:
         arm = layout.geometry.arm(owner)
@@ -86,6 +87,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10, help="seeds per layout and robot")
     ap.add_argument("--layouts", nargs="+", default=["fig2", "easy", "hard"])
     ap.add_argument("--robots", nargs="+", default=["task-oriented", "supportive"])
+    ap.add_argument("--human", default="stochastic", help="closest: the paper's arm model")
     args = ap.parse_args()
     print("Part 1: targets whose preferred IK puts the human's elbow behind the base")
     for name in args.layouts:
@@ -93,7 +95,7 @@ def main() -> None:
         rows = static_report(lay)
         print(f"{name}: {len(rows)} of {len(targets(lay))} targets")
         print("\n".join(rows))
-    print("\nPart 2: logged steps with the elbow behind its base (closest-first human)")
+    print(f"\nPart 2: logged steps with the elbow behind its base (human {args.human})")
     print(
         "| layout | robot | seed | human behind / steps | human min depth [m] (q at worst, t) "
         "| human phases behind | robot behind / steps |"
@@ -104,7 +106,7 @@ def main() -> None:
         lay = load_layout(name)
         for robot in args.robots:
             for seed in range(args.seeds):
-                c = episode_counts(lay, robot, seed)
+                c = episode_counts(lay, robot, seed, args.human)
                 h, r = c[Owner.HUMAN], c[Owner.ROBOT]
                 total["episodes"] += 1
                 total["episodes_with_human_behind"] += h["behind"] > 0

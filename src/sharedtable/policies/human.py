@@ -14,13 +14,17 @@
       Luce 1986, *Response Times*: simple visual RT about 0.2 s, choice RT 0.3-0.45 s);
     * *speed variability* per motion (reach, carry, retract): a lognormal speed factor with
       mean 1 and coefficient of variation 0.10, the movement-time variability of aimed reaches
-      (Schmidt et al. 1979, *Psychological Review* 86: 415-451, report CVs of 5-10%).
+      (Schmidt et al. 1979, *Psychological Review* 86: 415-451, report CVs of 5-10%);
+    * *a plausible elbow*: a person's elbow stays in front of the shoulder line, so the arm's
+      first joint is limited to ``|q1| <= pi/2 + 0.15`` (the elbow at most 5.5 cm behind the
+      base); the paper's arm model lets it swing behind the body for far cells and the slots.
 
 The simulator reads a human's :class:`HumanTiming`; the symbolic game uses only the choice rule.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -30,7 +34,10 @@ from pydantic import BaseModel, ConfigDict, Field
 from sharedtable.actions import IDLE, Action, task_action
 from sharedtable.board import Block, BoardState, Owner
 from sharedtable.conflicts import ConflictModel
+from sharedtable.geometry import ArmGeometry
 from sharedtable.policies.base import HUMAN_POLICIES, register
+
+ELBOW_IN_FRONT_Q1_RAD = math.pi / 2 + 0.15  # [rad] |q1| limit: elbow <= 5.5 cm behind the base
 
 
 @dataclass(frozen=True)
@@ -41,15 +48,25 @@ class HumanTiming:
         reaction_mean_s: [s] mean delay from the start of a turn to the start of the reach.
         reaction_sd_s: [s] standard deviation of that delay (lognormal).
         speed_cv: coefficient of variation of the per-motion speed factor (lognormal, mean 1).
+        elbow_in_front: keep the elbow in front of the shoulder line (``|q1|`` limited to
+            :data:`ELBOW_IN_FRONT_Q1_RAD`); False: the arm model's full range.
     """
 
     reaction_mean_s: float = 0.0
     reaction_sd_s: float = 0.0
     speed_cv: float = 0.0
+    elbow_in_front: bool = False
 
     @property
     def deterministic(self) -> bool:
+        """No timing noise (the posture rule does not make a human random)."""
         return self.reaction_mean_s == 0.0 and self.speed_cv == 0.0
+
+    def arm(self, arm: ArmGeometry) -> ArmGeometry:
+        """The human's arm under this model (its first joint limited for a plausible elbow)."""
+        if not self.elbow_in_front:
+            return arm
+        return dataclasses.replace(arm, q1_limits=(-ELBOW_IN_FRONT_Q1_RAD, ELBOW_IN_FRONT_Q1_RAD))
 
     def reaction_delay(self, rng: np.random.Generator) -> float:
         """[s] one reaction delay."""
@@ -126,6 +143,7 @@ class StochasticOptions(BaseModel):
     reaction_mean_s: float = Field(0.30, ge=0, le=10, description="mean reaction delay [s]")
     reaction_sd_s: float = Field(0.08, ge=0, le=10, description="sd of the reaction delay [s]")
     speed_cv: float = Field(0.10, ge=0, le=1, description="CV of the per-motion speed factor")
+    elbow_in_front: bool = Field(True, description="the elbow stays in front of the body")
 
 
 @register(HUMAN_POLICIES, "stochastic")
@@ -137,7 +155,7 @@ class StochasticHuman(_DistanceRanking):
     def __init__(self, model: ConflictModel, options: StochasticOptions | None = None) -> None:
         super().__init__(model)
         self.options = o = options or StochasticOptions()
-        self.timing = HumanTiming(o.reaction_mean_s, o.reaction_sd_s, o.speed_cv)
+        self.timing = HumanTiming(o.reaction_mean_s, o.reaction_sd_s, o.speed_cv, o.elbow_in_front)
 
     def reset(self, state: BoardState) -> None:
         pass

@@ -110,10 +110,11 @@ class World:
         self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]))
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()
+        timing = self.human_timing
         self.agents = {
             o: ArmMotion(
                 o,
-                g.arm(o),
+                timing.arm(g.arm(o)) if o is Owner.HUMAN and timing else g.arm(o),
                 c.robot_joint_speed_rad_s if o is Owner.ROBOT else c.human_joint_speed_rad_s,
                 tuple(map(float, g.rest_configuration(o))),
                 tuple(map(float, g.rest_configuration(o))),
