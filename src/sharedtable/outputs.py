@@ -119,3 +119,24 @@ def write_bytes(path: Path, data: bytes) -> None:
 def write_text(path: Path, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically (:func:`write_bytes`)."""
     write_bytes(path, text.encode("utf-8"))
+
+
+FLOAT_DECIMALS = 9  # JSON floats are rounded here: float noise (1e-13) goes, precision stays
+
+
+def _rounded(obj):
+    if isinstance(obj, float):
+        return round(obj, FLOAT_DECIMALS) if obj == obj and abs(obj) != float("inf") else obj
+    if isinstance(obj, dict):
+        return {k: _rounded(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_rounded(v) for v in obj]
+    return obj
+
+
+def to_json(obj, **kwargs) -> str:
+    """``json.dumps`` of ``obj`` with every float rounded to :data:`FLOAT_DECIMALS` decimals
+    (``17.399999999999718`` -> ``17.4``): what every command prints or logs as JSON."""
+    import json
+
+    return json.dumps(_rounded(obj), **kwargs)

@@ -173,3 +173,33 @@ def test_parallel_reproduces_native_play(name, robot, env_layouts):
         supportive += native["supportive_actions"]
     if robot == "supportive" and name != "fig2":
         assert supportive > 0  # the comparison exercises the supportive indices
+
+
+def test_global_state_for_centralised_critics():
+    env = parallel_env("hard", max_turns=20)
+    env.reset(seed=0)
+    s = env.state()
+    assert env.state_space.contains(s) and s.dtype == np.float32
+    n_board = 4 * 7 * 15
+    assert s[-3:].tolist() == [6.0, 6.0, 0.0]
+    before = s.copy()
+    obs = env.step({a: 1 for a in env.agents})[0]
+    after = env.state()
+    assert env.state_space.contains(after) and not np.array_equal(before, after)
+    assert np.array_equal(after[:n_board], obs["robot"]["observation"].ravel())
+
+
+def test_gymnasium_makes_the_env_by_module_prefix_in_a_fresh_interpreter():
+    import subprocess
+    import sys
+
+    code = (
+        "import gymnasium\n"
+        "env = gymnasium.make('sharedtable.env:sharedtable/SharedTable-hard-v0')\n"
+        "obs, _ = env.reset(seed=0)\n"
+        "print(env.spec.id, sorted(obs))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == (
+        "sharedtable/SharedTable-hard-v0 ['action_mask', 'blocks', 'observation', 'status']"
+    )

@@ -21,7 +21,8 @@ def test_check_env(name):
 
 
 def test_registered_ids_make():
-    for env_id, name in zip(senv.ENV_IDS, LAYOUTS, strict=True):
+    assert set(senv.BUILTIN_LAYOUTS) == {"fig2", "easy", "hard"}
+    for env_id, name in zip(senv.ENV_IDS, senv.BUILTIN_LAYOUTS, strict=True):
         env = gymnasium.make(env_id)
         obs, info = env.reset(seed=0)
         assert env.unwrapped.core.layout.name == name

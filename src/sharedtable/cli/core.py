@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated
 
 import typer
 
 from sharedtable.cli import app
 from sharedtable.cli.options import HumanOpt, JsonOpt, LayoutArg, RobotOpt, SeedOpt
+from sharedtable.outputs import to_json
 
 
 def _load(layout: str):
@@ -48,7 +48,7 @@ def plan(layout: LayoutArg, as_json: JsonOpt = False) -> None:
     lay = _load(layout)
     pi = build_plan(lay.state, ConflictModel.for_layout(lay))
     if as_json:
-        typer.echo(json.dumps([a.to_dict() for a in pi]))
+        typer.echo(to_json([a.to_dict() for a in pi]))
         return
     for i, a in enumerate(pi):
         typer.echo(f"{i + 1:2d}. {a.kind:10s} block {a.block}: {a.source} -> {a.target}")
@@ -56,7 +56,7 @@ def plan(layout: LayoutArg, as_json: JsonOpt = False) -> None:
     typer.echo(f"{len(pi)} actions, {n_s} supportive")
 
 
-@app.command()
+@app.command(short_help="Play the symbolic game (no arms, no clock).")
 def play(
     layout: LayoutArg,
     robot: RobotOpt = "supportive",
@@ -89,7 +89,7 @@ def play(
             "seed": seed,
             "history": res.turn_log(timed=False),
         }
-        typer.echo(json.dumps(out))
+        typer.echo(to_json(out))
         return
     for k, v in metrics.items():
         typer.echo(f"{k:20s} {v}")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -58,7 +57,7 @@ def reproduce(
     from sharedtable.experiments.runner import run_experiment
     from sharedtable.experiments.spec import load_experiment
     from sharedtable.experiments.summary import markdown, summarize
-    from sharedtable.outputs import output_dir, write_text
+    from sharedtable.outputs import output_dir, to_json, write_text
     from sharedtable.sim.config import load_config
 
     overrides = load_config(None, set_).model_dump(exclude_unset=True) if set_ else None
@@ -78,7 +77,7 @@ def reproduce(
         "workers": report.jobs,
     }
     summary = summarize(df, exp.paper_values(), meta)
-    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_text(out / "summary.json", to_json(summary, indent=2) + "\n")
     md = markdown(summary)
     write_text(out / "summary.md", f"# {exp.name}: reproduction of Table I\n\n{md}")
     if plots or animations:
@@ -86,7 +85,7 @@ def reproduce(
 
         write_pictures(exp, df, out, plots, animations, report.jobs, progress=not as_json)
     if as_json:
-        typer.echo(json.dumps(summary, indent=2))
+        typer.echo(to_json(summary, indent=2))
         return
     typer.echo(md)
     typer.echo(

@@ -17,7 +17,7 @@ import typer
 from sharedtable.cli import app
 from sharedtable.cli.options import SeedOpt
 from sharedtable.errors import SharedTableError
-from sharedtable.outputs import output_dir, output_file
+from sharedtable.outputs import output_dir, output_file, to_json
 
 # Image formats cv2.imwrite can write (the annotated frame of ``perceive -o``).
 WRITABLE_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm")
@@ -47,7 +47,7 @@ def _offset(text: str | None) -> tuple[float, float] | None:
     return x, y
 
 
-@app.command()
+@app.command(short_help="Calibrate the camera to the table grid.")
 def calibrate(
     image: str = typer.Argument(..., help="image of the empty table grid (or of a target)"),
     pattern: str = typer.Option(None, help="inner corners COLSxROWS; default (cols-1)x(rows-1)"),
@@ -91,7 +91,7 @@ def calibrate(
     )
 
 
-@app.command()
+@app.command(short_help="Perceive the board and the glove in images or video.")
 def perceive(
     source: str = typer.Argument(
         ..., help="IMAGE, VIDEO, FOLDER of images, CAMERA_INDEX, or KIND:TARGET"
@@ -153,7 +153,7 @@ def perceive(
             obs = pipe.process(frame.image)
             last = (frame.image, obs)
             if as_json:
-                typer.echo(json.dumps(obs.to_dict()))
+                typer.echo(to_json(obs.to_dict()))
             else:
                 d = obs.arm.distance_m
                 cells = " ".join(
@@ -176,7 +176,7 @@ def perceive(
 DEMO_FILES = ("calib.json", "empty.png", "scene.png", "annotated.png")
 
 
-@app.command("perception-demo")
+@app.command("perception-demo", short_help="Run perception on a synthetic scene.")
 def perception_demo(
     seed: SeedOpt = 0,
     out_dir: str = typer.Option("perception-demo", "-o", "--out", help="output folder"),

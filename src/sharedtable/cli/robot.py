@@ -5,7 +5,6 @@ numpy-level modules only, imported inside the commands; scipy for ``calibrate``.
 
 from __future__ import annotations
 
-import json
 import math
 
 import typer
@@ -13,13 +12,13 @@ import typer
 from sharedtable.cli import app
 from sharedtable.cli.options import SeedOpt
 from sharedtable.errors import SharedTableError
-from sharedtable.outputs import output_file
+from sharedtable.outputs import output_file, to_json
 
 robot_app = typer.Typer(
     help="Robot backends: table-to-robot calibration, UR5 reach, a trial's robot time.",
     no_args_is_help=True,
 )
-app.add_typer(robot_app, name="robot")
+app.add_typer(robot_app, name="robot", short_help="Robot backends, calibration and UR5 checks.")
 
 
 def _placement(layout, placement: str | None):
@@ -44,7 +43,7 @@ def _config(joint_speed: float, joint_accel: float, hover: float, gripper: float
     )
 
 
-@robot_app.command("calibrate")
+@robot_app.command("calibrate", short_help="Fit the table-to-robot transform.")
 def calibrate(
     points: str = typer.Argument(..., help="JSON or CSV of table/base point pairs [m]"),
     out: str = typer.Option("placement.json", "-o", "--out", help="placement JSON to write"),
@@ -74,7 +73,7 @@ def calibrate(
     )
 
 
-@robot_app.command("reach")
+@robot_app.command("reach", short_help="Check that the UR5 reaches every cell.")
 def reach(
     layout: str = typer.Option("hard", help="layout name or path"),
     placement: str = typer.Option(None, help="placement JSON (default: the nominal placement)"),
@@ -107,7 +106,7 @@ def reach(
             r = {"ok": False, "error": str(exc)}
         rows.append({"location": str(loc), **r})
         if as_json:
-            typer.echo(json.dumps(rows[-1]))
+            typer.echo(to_json(rows[-1]))
     bad = [r["location"] for r in rows if not r["ok"]]
     good = [r for r in rows if r["ok"]]
     if not as_json and good:
@@ -124,7 +123,7 @@ def reach(
         )
 
 
-@robot_app.command("trial")
+@robot_app.command("trial", short_help="Time a trial's robot actions on a backend.")
 def trial(
     layout: str = typer.Option("hard", help="layout name or path"),
     robot: str = typer.Option("supportive", help="robot policy: task-oriented | supportive"),
@@ -199,7 +198,7 @@ def trial(
         **timing.to_dict(),
     }
     if as_json:
-        typer.echo(json.dumps(result))
+        typer.echo(to_json(result))
         return
     typer.echo(
         f"{lay.name} {robot}: {len(timing.actions)} robot actions "

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
@@ -21,7 +20,7 @@ from sharedtable.cli.options import (
 )
 
 
-@app.command()
+@app.command(short_help="Simulate one episode of two planar arms.")
 def simulate(
     layout: LayoutArg,
     robot: RobotOpt = "supportive",
@@ -44,7 +43,7 @@ def simulate(
 ) -> None:
     """Simulate one episode of two planar arms and print its metrics."""
     from sharedtable.layout import load_layout
-    from sharedtable.outputs import output_file, write_text
+    from sharedtable.outputs import output_file, to_json, write_text
     from sharedtable.sim.config import load_config
     from sharedtable.sim.metrics import METRIC_KEYS, episode_metrics
     from sharedtable.sim.world import simulate_episode
@@ -58,11 +57,11 @@ def simulate(
     )
     d = episode_metrics(episode)
     if log is not None:
-        write_text(log, "".join(json.dumps(t) + "\n" for t in episode.turn_log()))
+        write_text(log, "".join(to_json(t) + "\n" for t in episode.turn_log()))
     if steps is not None:
         write_text(
             steps,
-            "".join(json.dumps(st | {"state": st["state"].to_dict()}) + "\n" for st in world.steps),
+            "".join(to_json(st | {"state": st["state"].to_dict()}) + "\n" for st in world.steps),
         )
     if as_json:
         out = {k: d[k] for k in METRIC_KEYS}
@@ -74,7 +73,7 @@ def simulate(
             "planner": planner,
             "seed": seed,
         } | cfg.model_dump()
-        typer.echo(json.dumps(out))
+        typer.echo(to_json(out))
         return
     for k in (*METRIC_KEYS, "turns", "failed"):
         v = d[k]

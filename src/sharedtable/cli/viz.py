@@ -21,7 +21,7 @@ from sharedtable.cli.options import (
 )
 
 
-@app.command()
+@app.command(short_help="Animate one simulated episode, or draw a board.")
 def render(
     layout: LayoutArg,
     out: Annotated[Path, out_option("output file: .gif, .mp4, .webm or .png", "FILE")],

@@ -4,7 +4,9 @@
   ``"robot"`` and ``"human"`` (one step = one turn).
 * :class:`RobotEnv`: Gymnasium ``Env`` for one learning robot against a scripted human.
 * Gymnasium ids ``sharedtable/SharedTable-{fig2,easy,hard}-v0`` (RobotEnv) are registered on
-  import of this package.
+  import of this package. Gymnasium 1.x has no plugin entry points any more (removed in 1.0),
+  so without importing this package first use its module prefix, which Gymnasium imports:
+  ``gymnasium.make("sharedtable.env:sharedtable/SharedTable-hard-v0")``.
 
 Modules: ``spaces`` (action table, observation encoding), ``rewards``, ``core`` (the episode
 both envs share, over an engine of the turn kernel: ``backend="symbolic"`` or ``"sim"``),
@@ -13,6 +15,8 @@ both envs share, over an engine of the turn kernel: ``backend="symbolic"`` or ``
 
 from __future__ import annotations
 
+import re
+
 import gymnasium
 
 from sharedtable.env.core import METRIC_KEYS, EnvCore
@@ -20,8 +24,11 @@ from sharedtable.env.parallel import SharedTableParallelEnv, parallel_env
 from sharedtable.env.rewards import RewardConfig
 from sharedtable.env.single import RobotEnv
 from sharedtable.env.spaces import AGENTS, ActionTable
+from sharedtable.layout import builtin_names
 
-BUILTIN_LAYOUTS = ("fig2", "easy", "hard")
+# Every built-in layout but the kept earlier versions (``easy-v0``: a "-v0" in an env id's name
+# would read as its version).
+BUILTIN_LAYOUTS = tuple(n for n in builtin_names() if not re.search(r"-v\d+$", n))
 ENV_IDS = tuple(f"sharedtable/SharedTable-{name}-v0" for name in BUILTIN_LAYOUTS)
 
 

@@ -18,7 +18,7 @@ from sharedtable.env.render import (
     RenderingMixin,
     check_render_mode,
 )
-from sharedtable.env.spaces import AGENTS, observation_space
+from sharedtable.env.spaces import AGENTS, observation_space, state_space
 from sharedtable.errors import SharedTableError
 from sharedtable.layout import Layout
 
@@ -75,6 +75,7 @@ class SharedTableParallelEnv(RenderingMixin, ParallelEnv):
         self._observation_spaces = {
             a: observation_space(state, self.core.tables[o]) for a, o in self._owners.items()
         }
+        self.state_space = state_space(state)
         self.np_random = np.random.default_rng()
         self._window: HumanWindow | None = None
 
@@ -84,6 +85,11 @@ class SharedTableParallelEnv(RenderingMixin, ParallelEnv):
 
     def action_space(self, agent: str) -> spaces.Discrete:
         return self._action_spaces[agent]
+
+    def state(self) -> np.ndarray:
+        """The global state (for centralised critics; see ``state_space``)."""
+        core = self.core
+        return core.mirror.global_state(core.turns / core.max_turns)
 
     @property
     def tables(self) -> dict[str, Any]:

@@ -277,11 +277,39 @@ class BoardMirror:
         """``(n_blocks, 3)`` int8 ``(row, col, placed)``; in slot ``Sk``: ``(-1, k-1, 1)``."""
         return self._blocks.copy()
 
+    def global_state(self, turn_fraction: float) -> np.ndarray:
+        """The whole game for a centralised critic (:func:`state_space`): the board from the
+        robot's side, the blocks, the blocks left to each agent and the turn fraction."""
+        status = [self.left[Owner.ROBOT], self.left[Owner.HUMAN], min(turn_fraction, 1.0)]
+        return np.concatenate(
+            [
+                self.boards[Owner.ROBOT].ravel(),
+                self._blocks.ravel().astype(np.float32),
+                np.array(status, np.float32),
+            ]
+        ).astype(np.float32)
+
 
 def slot_bound(state: BoardState) -> int:
     """Upper bound of the entries of :meth:`BoardMirror.blocks_array`."""
     slots = [b.destination.number for b in state.blocks if isinstance(b.destination, Slot)]
     return max([state.rows, state.cols, *slots])
+
+
+def state_space(state: BoardState):
+    """The PettingZoo global ``state_space``: a flat float32 ``Box`` of the robot-perspective
+    board planes, every block's ``(row, col, placed)`` and ``(robot left, human left, turn
+    fraction)`` (see :meth:`BoardMirror.global_state`)."""
+    from gymnasium import spaces
+
+    n_blocks = len(state.blocks)
+    n_board = N_CHANNELS * state.rows * state.cols
+    lo = np.concatenate([np.zeros(n_board), np.full(3 * n_blocks, -1.0), np.zeros(3)])
+    hi_blocks = float(slot_bound(state))
+    hi = np.concatenate(
+        [np.ones(n_board), np.full(3 * n_blocks, hi_blocks), [n_blocks, n_blocks, 1.0]]
+    )
+    return spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
 
 
 def observation_space(state: BoardState, table: ActionTable):
