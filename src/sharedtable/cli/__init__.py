@@ -37,6 +37,32 @@ from sharedtable.cli import robot as _robot  # noqa: E402,F401
 from sharedtable.cli import study as _study  # noqa: E402,F401
 
 
+def _natural_metavars(command) -> None:
+    """Give every option and argument without one a metavar that reads naturally in ``--help``
+    (``N`` for an integer, else the parameter's name in capitals: ``LAYOUT``, ``MAX_ERROR``)
+    instead of typer's ``<str>`` or ``<int range>``."""
+    for param in command.params:
+        if param.metavar is None and not getattr(param, "is_flag", False):
+            kind = getattr(getattr(param, "type_descriptor", None), "annotation", None)
+            param.metavar = "N" if kind is int else param.name.upper()
+        if param.param_type_name == "argument":  # its metavar says it all: no "<str>" after it
+            param.display_type_rich = lambda ctx: None
+    for sub in getattr(command, "commands", {}).values():
+        _natural_metavars(sub)
+
+
+def command():
+    """The click command of :data:`app`, built once, with natural metavars."""
+    global _COMMAND
+    if _COMMAND is None:
+        _COMMAND = typer.main.get_command(app)
+        _natural_metavars(_COMMAND)
+    return _COMMAND
+
+
+_COMMAND = None
+
+
 def run(argv: list[str] | None = None) -> int:
     """Run the CLI on ``argv`` and return the exit status.
 
@@ -56,7 +82,7 @@ def run(argv: list[str] | None = None) -> int:
     from sharedtable.errors import SharedTableError
 
     try:
-        code = app(args=argv, standalone_mode=False, prog_name="sharedtable")
+        code = command().main(args=argv, standalone_mode=False, prog_name="sharedtable")
     except Abort:
         typer.echo("error: aborted", err=True)
         return 1

@@ -64,6 +64,7 @@ def reproduce(
     exp = load_experiment(
         experiment, runs=runs, planner=planner, sim=overrides, layouts=layouts, humans=human
     )
+    exp.check_layouts()  # every bad input is refused before anything is written
     out = output_dir(out)
     report = run_experiment(exp, out, jobs=jobs, progress=not as_json)
     df = report.results

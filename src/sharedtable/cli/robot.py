@@ -10,7 +10,7 @@ import math
 import typer
 
 from sharedtable.cli import app
-from sharedtable.cli.options import SeedOpt
+from sharedtable.cli.options import HumanOpt, RobotOpt, SeedOpt
 from sharedtable.errors import SharedTableError
 from sharedtable.outputs import output_file, to_json
 
@@ -126,8 +126,8 @@ def reach(
 @robot_app.command("trial", short_help="Time a trial's robot actions on a backend.")
 def trial(
     layout: str = typer.Option("hard", help="layout name or path"),
-    robot: str = typer.Option("supportive", help="robot policy: task-oriented | supportive"),
-    human: str = typer.Option("closest", help="human policy"),
+    robot: RobotOpt = "supportive",
+    human: HumanOpt = "closest",
     seed: SeedOpt = 0,
     backend: str = typer.Option("ur5-kinematic", help="ur5-kinematic | ur-rtde"),
     dry_run: bool = typer.Option(False, "--dry-run", help="ur-rtde: connect to nothing"),

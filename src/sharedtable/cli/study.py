@@ -16,6 +16,8 @@ import typer
 
 from sharedtable.cli import app, fail
 
+MAX_PARTICIPANTS = 100_000  # a synthetic study beyond this is a typo, not a study
+
 study_app = typer.Typer(
     help="User study: the study server, synthetic trial logs, the questionnaire, power.",
     short_help="Run and analyse the user study.",
@@ -164,8 +166,8 @@ def example(
     if target is None:
         raise fail("give the target file with -o/--out FILE (.csv or .parquet)")
     _seed(seed)
-    if participants < 3:
-        raise fail(f"--participants must be at least 3, got {participants}")
+    if not 3 <= participants <= MAX_PARTICIPANTS:
+        raise fail(f"--participants must be 3..{MAX_PARTICIPANTS:,}, got {participants}")
     from sharedtable.outputs import output_file
     from sharedtable.study.schema import file_format
 

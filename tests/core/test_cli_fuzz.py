@@ -1,0 +1,279 @@
+"""Every command, every option, malformed values and paths: one ``error:`` line, never a
+traceback, never a changed file (issue 11).
+
+A property-based test: hypothesis draws a command, one of its options and a malformed value
+(from curated lists of what users get wrong, and from random text), runs the CLI in-process and
+asserts: exit status 2 (bad input; 70 would be an internal error, 0 a missed check), stderr a
+single line starting with ``error:``, no ``Traceback``, and no existing file or folder changed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sharedtable.cli import run
+from sharedtable.policies import HUMAN_POLICIES, ROBOT_POLICIES
+from sharedtable.sim.planning import PLANNERS
+
+# Placeholders, replaced by paths in the sandbox folder.
+EXISTING, FOLDER, MISSING, IN_FILE_PARENT, MISSING_PARENT = (
+    "@existing.txt",
+    "@folder",
+    "@missing.toml",
+    "@existing.txt/x.json",
+    "@nope/x.json",
+)
+CORRUPT_TOML, BAD_LAYOUTS_DIR = "@corrupt.toml", "@layouts/"
+BAD_LAYOUT_FILES = [f"{BAD_LAYOUTS_DIR}{n}.toml" for n in range(8)]  # BAD_LAYOUT_EDITS
+# Edits of the fig2 layout file (old text -> new text) that make it invalid.
+BAD_LAYOUT_EDITS = [
+    ("cell_size_m = 0.06", "cell_size_m = 0.5"),  # cells the arms cannot reach
+    ("cell_size_m = 0.06", "cell_size_m = inf"),
+    ("link1_m = 0.37", "link1_m = 1e300"),
+    ("link_radius_m = 0.035", "link_radius_m = 0.035\nslot_columns = [1, 1]"),
+    ("rows = 7", "rows = 0"),
+    ('at = "E6"', 'at = "C6"'),  # two blocks on one cell
+    ('at = "E6"', 'at = "Z99"'),  # off the grid
+    ('name = "fig2"', "name = 5"),
+]
+
+NEG_OR_TEXT_INT = ["-1", "-100", "x", "1.5", "", "nan"]
+BAD_FLOATS = ["nan", "inf", "-inf", "-1", "0", "x", "1e300", ""]
+BAD_NAMES = ["nope", "", "closest!", "TASK-ORIENTED", " supportive"]
+BAD_LAYOUTS = ["nope", "random:0:1", "random:x", "random:1", "random:1:-2", "random:3:1",
+               MISSING, FOLDER, CORRUPT_TOML, EXISTING, *BAD_LAYOUT_FILES]  # fmt: skip
+BAD_SETS = ["x", "foo=1", "=", "control_step_s=0", "control_step_s=nan", "control_step_s=1e-300",
+            "max_episode_s=inf", "stop_distance_m=-1", "stop_distance_m=0.5",
+            "robot_joint_speed_rad_s=abc", "exact_grid=1.5", "human_motion=teleport"]  # fmt: skip
+IN_FILES = [MISSING, FOLDER, CORRUPT_TOML, EXISTING, "@nul\x00name"]
+OUT_FILES = [EXISTING, FOLDER, IN_FILE_PARENT, MISSING_PARENT]
+OUT_DIRS = [EXISTING, IN_FILE_PARENT, "@nope/deeper/folder"]
+
+# command -> (valid argv, {option or "#k" for the k-th positional: malformed values})
+COMMANDS: dict[str, tuple[list[str], dict[str, list[str]]]] = {
+    "show": (["show", "fig2"], {"#1": BAD_LAYOUTS}),
+    "plan": (["plan", "fig2"], {"#1": BAD_LAYOUTS}),
+    "play": (
+        ["play", "fig2"],
+        {
+            "#1": BAD_LAYOUTS,
+            "--seed": NEG_OR_TEXT_INT,
+            "--robot": BAD_NAMES,
+            "--human": BAD_NAMES,
+            "--max-turns": ["0", "-3", "x", "1000000000"],
+        },
+    ),  # fmt: skip
+    "simulate": (
+        ["simulate", "fig2"],
+        {
+            "#1": BAD_LAYOUTS,
+            "--seed": NEG_OR_TEXT_INT,
+            "--robot": BAD_NAMES,
+            "--human": BAD_NAMES,
+            "--planner": BAD_NAMES,
+            "--set": BAD_SETS,
+            "--config": IN_FILES,
+            "--log": OUT_FILES,
+            "--steps": OUT_FILES,
+        },
+    ),  # fmt: skip
+    "render": (
+        ["render", "fig2", "-o", "@new.gif"],
+        {
+            "#1": BAD_LAYOUTS,
+            "-o": [*OUT_FILES, "@new.avi", "@noext"],
+            "--fps": BAD_FLOATS,
+            "--speed": BAD_FLOATS,
+            "--stride": NEG_OR_TEXT_INT,
+            "--seed": NEG_OR_TEXT_INT,
+            "--set": BAD_SETS,
+            "--robot": BAD_NAMES,
+        },
+    ),  # fmt: skip
+    "reproduce": (
+        ["reproduce", "--no-plots", "--no-animations", "-o", "@rep"],
+        {
+            "--runs": ["0", "-1", "x", "100000000"],
+            "--jobs": ["-1", "x"],
+            "--planner": BAD_NAMES,
+            "--experiment": [*IN_FILES, "nope"],
+            "--layouts": [v for v in BAD_LAYOUTS if v != "random:3:1"],
+            "--human": BAD_NAMES,
+            "--set": BAD_SETS,
+            "-o": OUT_DIRS,
+        },
+    ),  # fmt: skip
+    "calibrate": (
+        ["calibrate", "@img.png"],
+        {
+            "#1": IN_FILES,
+            "-o": OUT_FILES,
+            "--max-error": BAD_FLOATS,
+            "--square": BAD_FLOATS,
+            "--pattern": ["1x1", "x"],
+            "--layout": BAD_LAYOUTS,
+        },
+    ),  # fmt: skip
+    "perceive": (
+        ["perceive", "@img.png", "--calib", "@calib.json"],
+        {
+            "#1": IN_FILES,
+            "--calib": IN_FILES,
+            "-o": [*OUT_FILES, "@noext"],
+            "--max-frames": ["0", "-1", "x"],
+            "--fps": BAD_FLOATS,
+        },
+    ),  # fmt: skip
+    "perception-demo": (
+        ["perception-demo", "-o", "@demo"],
+        {"--seed": NEG_OR_TEXT_INT, "--layout": BAD_LAYOUTS, "-o": OUT_DIRS},
+    ),
+    "analyze": (
+        ["analyze", "@trials.csv"],
+        {
+            "#1": [*IN_FILES, "@empty.csv"],
+            "--seed": NEG_OR_TEXT_INT,
+            "--bootstrap": ["0", "-1", "x"],
+            "--alpha": BAD_FLOATS,
+            "-o": OUT_DIRS,
+        },
+    ),  # fmt: skip
+    "study example": (
+        ["study", "example", "-o", "@new.csv"],
+        {
+            "--participants": ["0", "-1", "x", "1000000000"],
+            "--seed": NEG_OR_TEXT_INT,
+            "--excluded": ["-1", "x", "1000"],
+            "-o": [*OUT_FILES, "@new.txt"],
+        },
+    ),  # fmt: skip
+    "study form": (["study", "form", "-o", "@form.md"], {"-o": OUT_FILES}),
+    "robot reach": (["robot", "reach"], {"--layout": BAD_LAYOUTS, "--placement": IN_FILES}),
+    "robot trial": (
+        ["robot", "trial", "--layout", "fig2"],
+        {
+            "--seed": NEG_OR_TEXT_INT,
+            "--joint-speed": BAD_FLOATS,
+            "--hover": BAD_FLOATS,
+            "--robot": BAD_NAMES,
+            "--human": BAD_NAMES,
+            "--layout": BAD_LAYOUTS,
+            "--placement": IN_FILES,
+        },
+    ),  # fmt: skip
+    "robot calibrate": (
+        ["robot", "calibrate", "@points.json"],
+        {"#1": IN_FILES, "-o": OUT_FILES, "--max-residual": BAD_FLOATS},
+    ),  # fmt: skip
+}
+
+CASES = [
+    (name, option, value)
+    for name, (_, options) in COMMANDS.items()
+    for option, values in options.items()
+    for value in values
+]
+REGISTERED = set(ROBOT_POLICIES) | set(HUMAN_POLICIES) | set(PLANNERS)
+
+
+@pytest.fixture(scope="module")
+def sandbox(tmp_path_factory, layouts) -> Path:
+    """A folder with the files the cases refer to (existing, corrupt, bad layouts...)."""
+    from sharedtable.layout import layout_to_toml
+
+    root = tmp_path_factory.mktemp("fuzz")
+    (root / "existing.txt").write_text("keep me")
+    (root / "folder").mkdir()
+    (root / "corrupt.toml").write_bytes(b"\x00\xff [[[ not toml")
+    (root / "empty.csv").write_text("")
+    (root / "img.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")
+    (root / "calib.json").write_text("{}")
+    (root / "points.json").write_text('{"points": []}')
+    (root / "trials.csv").write_text("participant,robot\n1,task-oriented\n")
+    (root / "layouts").mkdir()
+    fig2 = layout_to_toml(layouts["fig2"])
+    for k, (old, new) in enumerate(BAD_LAYOUT_EDITS):
+        assert old in fig2
+        (root / "layouts" / f"{k}.toml").write_text(fig2.replace(old, new, 1))
+    return root
+
+
+def _resolve(arg: str, root: Path) -> str:
+    return str(root / arg[1:]) if arg.startswith("@") else arg
+
+
+def _argv(name: str, option: str, value: str, root: Path) -> list[str]:
+    base, _ = COMMANDS[name]
+    argv = [_resolve(a, root) for a in base]
+    value = _resolve(value, root)
+    if option.startswith("#"):
+        k = int(option[1:]) + len(name.split()) - 1
+        return [*argv[:k], value, *argv[k + 1 :]]
+    if option in argv:
+        i = argv.index(option)
+        return [*argv[: i + 1], value, *argv[i + 2 :]]
+    return [*argv, option, value]
+
+
+def _snapshot(root: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*")):
+        h.update(str(p.relative_to(root)).encode())
+        if p.is_file():
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def _check(argv: list[str], root: Path) -> None:
+    before = _snapshot(root)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = run(argv)
+    text = err.getvalue()
+    assert code == 2, (argv, code, text)
+    assert text.startswith("error:") and len(text.strip().splitlines()) == 1, (argv, text)
+    assert "Traceback" not in text
+    assert _snapshot(root) == before, f"{argv} changed the sandbox"
+
+
+def test_the_cases_cover_every_command_and_option():
+    assert len(CASES) > 250
+    commands = {c.split()[0] for c in COMMANDS}
+    assert commands >= {"show", "plan", "play", "simulate", "render", "reproduce", "calibrate",
+                        "perceive", "perception-demo", "analyze", "study", "robot"}  # fmt: skip
+
+
+@pytest.mark.parametrize("name, option, value", CASES, ids=lambda v: repr(v)[:30])
+def test_every_curated_bad_input_is_one_error_line(sandbox, name, option, value):
+    _check(_argv(name, option, value, sandbox), sandbox)
+
+
+names = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=12).filter(
+    lambda s: s not in REGISTERED and not s.startswith("-") and s.strip() == s and s
+)
+
+
+@settings(max_examples=150, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    case=st.sampled_from(
+        [(n, o) for n, (_, opts) in COMMANDS.items() for o in opts if o in ("--robot", "--human")]
+        + [(n, "#1") for n in ("show", "plan", "simulate")]
+    ),
+    text=names,
+)
+def test_random_names_are_one_error_line(sandbox, case, text):
+    name, option = case
+    if option == "#1" and (sandbox / text).exists():
+        return
+    from sharedtable.layout import builtin_names
+
+    if text in builtin_names():
+        return
+    _check(_argv(name, option, text, sandbox), sandbox)
