@@ -22,6 +22,23 @@ def builtin(kind: str) -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+def registry(kind: str):
+    """A :class:`~sharedtable.registry.Registry` of the built-in files of a kind: each entry is
+    the file's name, its help the first sentence of its ``description`` (read without parsing
+    the rest), its value the file's text."""
+    import re
+
+    from sharedtable.registry import Registry
+
+    reg: Registry[str] = Registry(kind)
+    folder = resources.files("sharedtable") / "data" / f"{kind}s"
+    for name in builtin(kind):
+        text = (folder / f"{name}.toml").read_text(encoding="utf-8")
+        m = re.search(r'^description = "(.*?[.:])', text, flags=re.M)
+        reg.register(name, text, help=m.group(1) if m else "")
+    return reg
+
+
 def read_text(kind: str, name_or_path: str | Path) -> tuple[str, str]:
     """``(text, source label)`` of a built-in by name or of a file by path."""
     name = str(name_or_path)

@@ -177,7 +177,11 @@ def default_slot_columns(cols: int, n: int) -> tuple[int, ...]:
 
 def builtin_names() -> list[str]:
     """Names of the layouts shipped with the package."""
-    return datafiles.builtin("layout")
+    return list(LAYOUTS.names())
+
+
+#: The built-in layouts by name (help: the first sentence of each file's description).
+LAYOUTS = datafiles.registry("layout")
 
 
 def load_layout(name_or_path: str | Path) -> Layout:

@@ -109,7 +109,7 @@ def test_example_options_and_errors(tmp_path, capsys):
     assert run(["study", "example", "--no-effect", "--participants", "8", "-o", str(null)]) == 0
     assert "8 participants" in capsys.readouterr().out
     assert run(["study", "example", "--participants", "2", "-o", str(tmp_path / "x.csv")]) == 2
-    assert "at least 3" in capsys.readouterr().err
+    assert "must be 3..100,000" in capsys.readouterr().err
     assert run(["study", "example", "-o", str(tmp_path / "x.txt")]) == 2
     assert "unsupported file type '.txt'" in capsys.readouterr().err
     assert (

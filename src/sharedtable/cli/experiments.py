@@ -9,6 +9,7 @@ import typer
 
 from sharedtable.cli import app
 from sharedtable.cli.options import JsonOpt, SetOpt, out_option
+from sharedtable.datafiles import builtin
 
 
 @app.command(short_help="Reproduce the paper's simulation table (Sec. V, Table I).")
@@ -29,7 +30,10 @@ def reproduce(
     out: Annotated[Path, out_option("output folder", metavar="FOLDER")] = Path("results"),
     experiment: Annotated[
         str,
-        typer.Option(metavar="NAME", help="built-in experiment (paper, ...) or a TOML file"),
+        typer.Option(
+            metavar="NAME",
+            help=f"built-in experiment ({', '.join(builtin('experiment'))}) or a TOML file",
+        ),
     ] = "paper",
     layouts: Annotated[
         list[str] | None,

@@ -12,11 +12,14 @@ from typing import Annotated
 
 import typer
 
+from sharedtable.layout import LAYOUTS
 from sharedtable.policies import HUMAN_POLICIES, ROBOT_POLICIES
 from sharedtable.registry import Registry
 from sharedtable.sim.planning import PLANNERS
 
-LAYOUT_HELP = "a built-in layout (fig2, easy, hard), a layout TOML file, or random:N:SEED"
+LAYOUT_HELP = (
+    f"a built-in layout ({', '.join(LAYOUTS.names())}), a layout TOML file, or random:N:SEED"
+)
 
 
 def _choice(registry: Registry):

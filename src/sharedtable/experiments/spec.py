@@ -320,9 +320,13 @@ class Experiment:
         return {(p.layout, p.robot): p for p in self.spec.paper}
 
 
+#: The built-in experiments by name (help: the first sentence of each file's description).
+EXPERIMENTS = datafiles.registry("experiment")
+
+
 def builtin_experiments() -> list[str]:
     """Names of the experiments shipped with the package."""
-    return datafiles.builtin("experiment")
+    return list(EXPERIMENTS.names())
 
 
 def load_experiment(name_or_path: str | Path, **cli) -> Experiment:
