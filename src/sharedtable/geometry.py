@@ -192,6 +192,36 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndar
     return np.sqrt(np.sum(diff * diff, -1))
 
 
+def segments_to_segment_distance(
+    p0: np.ndarray, d1: np.ndarray, a: np.ndarray, q0: np.ndarray, d2: np.ndarray, e: float
+) -> np.ndarray:
+    """Distances [m] from many segments to one, both of positive length: the planner's kernel.
+
+    The segments are ``p0 + s d1`` (``p0``, ``d1`` (k, 2) [m], ``a = |d1|^2`` (k,) [m^2],
+    precomputed once per grid) and the other is ``q0 + t d2`` (``q0``, ``d2`` (2,) [m],
+    ``e = |d2|^2`` [m^2]). Same arithmetic, operation for operation, as
+    :func:`segment_distance` on non-degenerate segments, so the results are bit-identical
+    (tested); it only skips the degenerate branches and the length-2 axis reductions.
+    """
+    if not (e > 1e-15 and np.all(a > 1e-15)):
+        raise ValueError("segments_to_segment_distance needs segments of positive length")
+    d1x, d1y = d1[:, 0], d1[:, 1]
+    rx = p0[:, 0] - q0[0]
+    ry = p0[:, 1] - q0[1]
+    f = d2[0] * rx + d2[1] * ry
+    c = d1x * rx + d1y * ry
+    b = d1x * d2[0] + d1y * d2[1]
+    denom = a * e - b * b
+    pos = denom > 1e-15
+    s = np.where(pos, np.clip((b * f - c * e) / np.where(pos, denom, 1.0), 0, 1), 0.0)
+    t = (b * s + f) / e
+    s = np.where(t < 0, np.clip(-c / a, 0, 1), np.where(t > 1, np.clip((b - c) / a, 0, 1), s))
+    t = np.clip(t, 0, 1)
+    dx = (p0[:, 0] + d1x * s) - (q0[0] + d2[0] * t)
+    dy = (p0[:, 1] + d1y * s) - (q0[1] + d2[1] * t)
+    return np.sqrt(dx * dx + dy * dy)
+
+
 def segment_distance_xy(p0, p1, q0, q1) -> float:
     """Distance [m] between two segments given as plain ``(x, y)`` pairs: the scalar twin of
     :func:`segment_distance` (Ericson 5.1.9), for one query on the hot path."""

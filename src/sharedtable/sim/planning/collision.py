@@ -1,4 +1,9 @@
-"""Collision checking of one arm against the other arm frozen in place (capsules, inflated)."""
+"""Collision checking of one arm against the other arm frozen in place (capsules, inflated).
+
+A checker is a pure function of its :attr:`~ArmObstacleChecker.key` (the arms, the obstacle's
+configuration and the margin, exact floats): the exact planner caches collision maps and
+results by it (:mod:`sharedtable.sim.planning.maps`).
+"""
 
 from __future__ import annotations
 
@@ -6,12 +11,8 @@ import math
 
 import numpy as np
 
-from sharedtable.geometry import (
-    ArmGeometry,
-    capsule_clearance,
-    segment_distance,
-    segment_distance_xy,
-)
+from sharedtable.geometry import ArmGeometry, capsule_clearance, segment_distance_xy
+from sharedtable.sim.planning.maps import Constraint
 
 
 class ArmObstacleChecker:
@@ -30,7 +31,14 @@ class ArmObstacleChecker:
         self._obs = [(seg_s[i], seg_e[i]) for i in range(2)]
         self._obs_py = [(tuple(map(float, a)), tuple(map(float, b))) for a, b in self._obs]
         self._rr = arm.radius + other.radius
-        self._lim = arm.limits
+        (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
+        self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
+        self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
+
+    @property
+    def key(self) -> tuple[Constraint, ...]:
+        """The constraints this checker enforces: ``((arm, other, q_other, margin),)``."""
+        return (self._key,)
 
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
@@ -45,31 +53,28 @@ class ArmObstacleChecker:
         """Clearance [m] for configurations (..., 2) (vectorised)."""
         return capsule_clearance(self.arm, q, self.other, self.q_other)
 
-    def valid_many(self, q: np.ndarray) -> np.ndarray:
-        """Mask of configurations (..., 2) inside the limits and clear by ``margin``."""
-        return self.arm.within_limits(q) & (self.clearance(q) >= self.margin)
-
-    def valid_links(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Mask for precomputed link segments (n, 2, 2) of configurations known to be inside
-        the joint limits (the exact planner's grid)."""
-        obs_s = np.stack([o[0] for o in self._obs])
-        obs_e = np.stack([o[1] for o in self._obs])
-        d = segment_distance(starts[:, :, None, :], ends[:, :, None, :], obs_s, obs_e)
-        return d.reshape(len(starts), 4).min(1) - self._rr >= self.margin
-
-    def slack(self, q0: float, q1: float) -> float:
-        """Clearance minus margin [m] at one configuration, in plain Python (>= 0: valid);
-        -inf outside the joint limits."""
-        lim = self._lim
-        if not (lim[0, 0] <= q0 <= lim[0, 1] and lim[1, 0] <= q1 <= lim[1, 1]):
-            return -math.inf
+    def clearance_at(self, q0: float, q1: float) -> float:
+        """Clearance [m] of one configuration, in plain Python: the scalar twin of
+        :meth:`clearance` (equal to round-off, about 1e-16 m)."""
         base, elbow, hand = self.arm.points(q0, q1)
         d = min(
             segment_distance_xy(p, q, s, e)
             for p, q in ((base, elbow), (elbow, hand))
             for s, e in self._obs_py
         )
-        return d - self._rr - self.margin
+        return d - self._rr
+
+    def valid_many(self, q: np.ndarray) -> np.ndarray:
+        """Mask of configurations (..., 2) inside the limits and clear by ``margin``."""
+        return self.arm.within_limits(q) & (self.clearance(q) >= self.margin)
+
+    def slack(self, q0: float, q1: float) -> float:
+        """Clearance minus margin [m] at one configuration, in plain Python (>= 0: valid);
+        -inf outside the joint limits."""
+        lo0, hi0, lo1, hi1 = self._lim
+        if not (lo0 <= q0 <= hi0 and lo1 <= q1 <= hi1):
+            return -math.inf
+        return self.clearance_at(q0, q1) - self.margin
 
     def valid(self, q0: float, q1: float) -> bool:
         """Scalar validity (fast for OMPL callbacks)."""
@@ -97,6 +102,11 @@ class AllOf:
         self.arm = checkers[0].arm
         self.margin = checkers[0].margin
 
+    @property
+    def key(self) -> tuple[Constraint, ...]:
+        """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
+        return tuple(k for c in self.checkers for k in c.key)
+
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
         return AllOf([c.relaxed_for(q_start) for c in self.checkers])
 
@@ -114,12 +124,6 @@ class AllOf:
 
     def valid(self, q0: float, q1: float) -> bool:
         return self.slack(q0, q1) >= 0.0
-
-    def valid_links(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        out = self.checkers[0].valid_links(starts, ends)
-        for c in self.checkers[1:]:
-            out = out & c.valid_links(starts, ends)
-        return out
 
     def path_valid(self, path: np.ndarray, step: float) -> bool:
         return bool(np.all(self.valid_many(densify(path, step))))

@@ -1,67 +1,32 @@
 """The ``exact`` planner: near-optimal joint-space paths for a 2-DOF arm, deterministically.
 
 1. If the straight joint-space segment start -> goal is collision-free, it is the optimum.
-2. Else the configuration space is gridded (``grid`` x ``grid`` cells over the joint limits),
-   the collision map of the current obstacle is computed in one vectorised pass, and Dijkstra
+2. Else the configuration space is gridded (``grid`` x ``grid`` cells over the joint limits,
+   :mod:`~sharedtable.sim.planning.grid`), the collision map of the obstacle is taken from the
+   per-pose cache (:mod:`~sharedtable.sim.planning.maps`), a query whose start and goal lie in
+   different connected components of the free grid is rejected at once, and otherwise Dijkstra
    (scipy.sparse.csgraph) finds the shortest 16-connected grid path.
 3. The grid path is shortened greedily (farthest collision-free shortcut, checked densely) and
    its vertices are relaxed towards their neighbours' midpoint while the path stays free, which
    removes the grid's direction bias.
+
+The planner is a pure function of (start, goal, the checker's ``key``, its own parameters), so
+whole results are cached too: the robot re-plans the same blocked query every
+``replan_wait_s`` while the human dwells.
 """
 
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
 
 from sharedtable.sim.planning import PlanResult
+from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import ArmObstacleChecker, densify
+from sharedtable.sim.planning.maps import GridMap, grid_map
 
-# 16-connected moves (unit, diagonal, knight), each with the cells it passes through: an edge
-# is used only when its end cells and those intermediate cells are free (no corner cutting).
-_MOVES = {
-    (1, 0): [],
-    (0, 1): [],
-    (1, 1): [(1, 0), (0, 1)],
-    (1, -1): [(1, 0), (0, -1)],
-    (2, 1): [(1, 0), (1, 1)],
-    (1, 2): [(0, 1), (1, 1)],
-    (2, -1): [(1, 0), (1, -1)],
-    (1, -2): [(0, -1), (1, -1)],
-}
-
-
-@functools.lru_cache(maxsize=8)
-def _grid(limits: tuple, n: int):
-    """Grid nodes (n*n, 2) [rad] and the edge list: (i, j, length, intermediate nodes)."""
-    (lo0, hi0), (lo1, hi1) = limits
-    a = np.linspace(lo0, hi0, n)
-    b = np.linspace(lo1, hi1, n)
-    nodes = np.stack(np.meshgrid(a, b, indexing="ij"), -1).reshape(-1, 2)
-    idx = np.arange(n * n).reshape(n, n)
-    ii, jj, ww, via = [], [], [], []
-    for (di, dj), mids in _MOVES.items():
-        i0 = np.arange(max(0, -di), n - max(0, di))
-        j0 = np.arange(max(0, -dj), n - max(0, dj))
-        src = idx[np.ix_(i0, j0)].ravel()
-        dst = idx[np.ix_(i0 + di, j0 + dj)].ravel()
-        w = float(np.hypot(di * (a[1] - a[0]), dj * (b[1] - b[0])))
-        m = [idx[np.ix_(i0 + mi, j0 + mj)].ravel() for mi, mj in mids]
-        m += [src] * (2 - len(m))  # pad: the source itself is always checked
-        ii.append(src)
-        jj.append(dst)
-        ww.append(np.full(src.shape, w))
-        via.append(np.stack(m, 1))
-    return nodes, np.concatenate(ii), np.concatenate(jj), np.concatenate(ww), np.concatenate(via)
-
-
-@functools.lru_cache(maxsize=8)
-def _grid_links(arm, n: int):
-    """The arm's link segments at every grid node (start, end), each (n*n, 2 links, 2)."""
-    nodes = _grid(tuple(map(tuple, arm.limits)), n)[0]
-    return arm.segments(nodes)
+_RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
 
 
 class ExactGridPlanner:
@@ -84,47 +49,60 @@ class ExactGridPlanner:
         t0 = time.perf_counter()
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
+        key = (self.grid, self.step, self.relax_passes, start.tobytes(), goal.tobytes())
+        res = _RESULTS.get(key + (checker.key,), lambda: self._plan(start, goal, checker))
+        path = res.path.copy() if res.path is not None else None
+        return PlanResult(path, res.status, time.perf_counter() - t0)
+
+    def _plan(self, start, goal, checker) -> PlanResult:
         if not checker.valid(*goal):
-            return PlanResult(None, "goal-blocked", time.perf_counter() - t0)
+            return PlanResult(None, "goal-blocked")
         if checker.segment_valid(start, goal, self.step):
-            return PlanResult(np.stack([start, goal]), "straight", time.perf_counter() - t0)
+            return PlanResult(np.stack([start, goal]), "straight")
         path = self._grid_path(start, goal, checker)
         if path is None:
-            return PlanResult(None, "no-path", time.perf_counter() - t0)
+            return PlanResult(None, "no-path")
         path = self._shortcut(path, checker)
         if path is None:
-            return PlanResult(None, "no-path", time.perf_counter() - t0)
-        path = self._relax(path, checker)
-        return PlanResult(path, "solved", time.perf_counter() - t0)
+            return PlanResult(None, "no-path")
+        return PlanResult(self._relax(path, checker), "solved")
 
     # ----------------------------------------------------------------- steps
     def _grid_path(self, start, goal, checker) -> np.ndarray | None:
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
-        lim = checker.arm.limits
-        n = self.grid
-        nodes, ei, ej, ew, via = _grid(tuple(map(tuple, lim)), n)
-        free = checker.valid_links(*_grid_links(checker.arm, n))
-        keep = free[ei] & free[ej] & free[via[:, 0]] & free[via[:, 1]]
-        n_all = n * n
-        # Virtual start and goal nodes, linked to free grid nodes they see directly.
+        gm = grid_map(checker.key, self.grid)
+        grid = gm.grid
+        nodes, ei, ej = grid.nodes, grid.ei, grid.ej
+        n_all = self.grid * self.grid
+        # Virtual start and goal nodes, linked to free grid nodes they see directly. Those lie
+        # among the free nodes near each end: if no two of these share a component, or no two
+        # visible ones do, the search could not reach the goal.
+        ends = (start, goal)
+        close = [self._close_free(q, gm, checker) for q in ends]
+        if not (close[0].size and close[1].size and gm.connected(*close)):
+            return None
+        near = [self._visible(q, c, nodes, checker) for q, c in zip(ends, close, strict=True)]
+        if not (near[0].size and near[1].size and gm.connected(*near)):
+            return None
+        links_w = [np.linalg.norm(nodes[k] - q, axis=1) for k, q in zip(near, ends, strict=True)]
         s_id, g_id = n_all, n_all + 1
-        links_i, links_j, links_w = [], [], []
-        for vid, q in ((s_id, start), (g_id, goal)):
-            near = self._visible_nodes(q, nodes, free, checker)
-            if near.size == 0:
-                return None
-            links_i.append(np.full(near.size, vid))
-            links_j.append(near)
-            links_w.append(np.linalg.norm(nodes[near] - q, axis=1))
+        tail = np.cumsum([near[0].size, near[1].size])
         # Dijkstra; grid edges are only checked at their ends, so an edge of the result that
-        # clips an obstacle is banned and the search repeated.
+        # clips an obstacle is banned and the search repeated. The graph is the canonical CSR
+        # of the kept edges (sorted, as the grid stores them) plus the two virtual rows.
+        keep = gm.keep
         for _ in range(30):
-            i = np.concatenate([ei[keep], *links_i])
-            j = np.concatenate([ej[keep], *links_j])
-            w = np.concatenate([ew[keep], *links_w])
-            graph = csr_matrix((w, (i, j)), shape=(n_all + 2, n_all + 2))
+            indptr = gm.indptr if keep is gm.keep else grid.indptr(keep, n_all)
+            graph = csr_matrix(
+                (
+                    np.concatenate([grid.ew[keep], *links_w]),
+                    np.concatenate([ej[keep], *near]),
+                    np.concatenate([indptr, indptr[-1] + tail]),
+                ),
+                shape=(n_all + 2, n_all + 2),
+            )
             dist, pred = dijkstra(graph, directed=False, indices=s_id, return_predecessors=True)
             if not np.isfinite(dist[g_id]):
                 return None
@@ -133,34 +111,38 @@ class ExactGridPlanner:
                 chain.append(int(pred[chain[-1]]))
             chain.reverse()
             pts = np.array([start] + [nodes[k] for k in chain[1:-1]] + [goal])
-            bad = [
-                k
-                for k in range(1, len(chain) - 2)
-                if not self._segments_valid(pts[k], pts[k + 1 : k + 2], checker)[0]
-            ]
-            if not bad:
+            inner = pts[1:-1]  # the grid edges of the chain, checked all at once
+            bad = 1 + np.flatnonzero(~self._segments_valid(inner[:-1], inner[1:], checker))
+            if not bad.size:
                 return pts
+            keep = keep.copy()
             for k in bad:
                 a, b = chain[k], chain[k + 1]
                 keep &= ~(((ei == a) & (ej == b)) | ((ei == b) & (ej == a)))
         return None
 
-    def _visible_nodes(self, q, nodes, free, checker) -> np.ndarray:
-        """Free grid nodes within two cells of ``q`` reachable from it in a straight line."""
+    def _close_free(self, q, gm: GridMap, checker) -> np.ndarray:
+        """Free grid nodes within two cells of ``q`` (max-norm)."""
         lim = checker.arm.limits
         cell = (lim[:, 1] - lim[:, 0]) / (self.grid - 1)
-        close = np.all(np.abs(nodes - q) <= 2.01 * cell, axis=1) & free
-        cand = np.flatnonzero(close)
+        return np.flatnonzero(np.all(np.abs(gm.grid.nodes - q) <= 2.01 * cell, axis=1) & gm.free)
+
+    def _visible(self, q, cand, nodes, checker) -> np.ndarray:
+        """The nodes ``cand`` reachable from ``q`` in a straight collision-free line."""
         ok = [k for k in cand if checker.segment_valid(q, nodes[k], self.step)]
         return np.array(ok, dtype=int)
 
     def _segments_valid(self, a: np.ndarray, bs: np.ndarray, checker) -> np.ndarray:
-        """Validity of the segments a -> bs[k], for many k at once."""
+        """Validity of the segments a -> bs[k] (``a`` (2,) or one start per segment (k, 2)),
+        for many k at once, checked every ``step`` [rad] (max-norm) after the start."""
+        if not len(bs):
+            return np.ones(0, dtype=bool)
+        a = np.broadcast_to(a, bs.shape)
         span = np.max(np.abs(bs - a), axis=1)
         counts = np.maximum(1, np.ceil(span / self.step).astype(int))
         owner = np.repeat(np.arange(len(bs)), counts)
         frac = (np.concatenate([np.arange(1, c + 1) / c for c in counts]))[:, None]
-        pts = a + (bs[owner] - a) * frac
+        pts = a[owner] + (bs[owner] - a[owner]) * frac
         ok_pts = checker.valid_many(pts)
         bad = np.zeros(len(bs), dtype=bool)
         np.logical_or.at(bad, owner, ~ok_pts)

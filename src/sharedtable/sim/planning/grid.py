@@ -1,0 +1,118 @@
+"""The exact planner's configuration-space grid: nodes, 16-connected edges, link segments.
+
+Node ``i * n + j`` is the configuration ``(q1_i, q2_j)`` [rad] of ``n`` evenly spaced values per
+joint over the joint limits. Edges are stored once per unordered pair, sorted by (source,
+destination), which is the canonical order of a CSR matrix, so the free graph of a collision map
+is sliced from them without a sort (:meth:`ConfigGrid.csr`).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from sharedtable.geometry import ArmGeometry
+
+# 16-connected moves (unit, diagonal, knight), each with the cells it passes through: an edge
+# is used only when its end cells and those intermediate cells are free (no corner cutting).
+MOVES = {
+    (1, 0): [],
+    (0, 1): [],
+    (1, 1): [(1, 0), (0, 1)],
+    (1, -1): [(1, 0), (0, -1)],
+    (2, 1): [(1, 0), (1, 1)],
+    (1, 2): [(0, 1), (1, 1)],
+    (2, -1): [(1, 0), (1, -1)],
+    (1, -2): [(0, -1), (1, -1)],
+}
+
+
+@dataclass(frozen=True, eq=False)
+class ConfigGrid:
+    """Nodes and edges of an ``n`` x ``n`` grid over the joint limits (arrays read-only).
+
+    Attributes:
+        n: cells per joint.
+        nodes: (n*n, 2) configurations [rad].
+        cell: (2,) grid spacing per joint [rad].
+        ei, ej: (E,) edge end nodes, sorted by (ei, ej).
+        ew: (E,) edge lengths [rad].
+        via: (E, 2) nodes an edge passes through (padded with ``ei``).
+    """
+
+    n: int
+    nodes: np.ndarray
+    cell: np.ndarray
+    ei: np.ndarray
+    ej: np.ndarray
+    ew: np.ndarray
+    via: np.ndarray
+
+    def edges_free(self, free: np.ndarray) -> np.ndarray:
+        """Mask (E,) of edges whose ends and passed-through nodes are all free."""
+        return free[self.ei] & free[self.ej] & free[self.via[:, 0]] & free[self.via[:, 1]]
+
+    def indptr(self, keep: np.ndarray, rows: int) -> np.ndarray:
+        """CSR row pointers (rows + 1,) of the kept edges (rows >= n*n; extra rows empty)."""
+        counts = np.bincount(self.ei[keep], minlength=rows)
+        return np.concatenate([[0], np.cumsum(counts)])
+
+
+@functools.lru_cache(maxsize=8)
+def config_grid(limits: tuple[tuple[float, float], tuple[float, float]], n: int) -> ConfigGrid:
+    """The grid of ``n`` nodes per joint over ``limits`` ((lo, hi) per joint [rad])."""
+    (lo0, hi0), (lo1, hi1) = limits
+    a = np.linspace(lo0, hi0, n)
+    b = np.linspace(lo1, hi1, n)
+    nodes = np.stack(np.meshgrid(a, b, indexing="ij"), -1).reshape(-1, 2)
+    idx = np.arange(n * n).reshape(n, n)
+    ii, jj, ww, via = [], [], [], []
+    for (di, dj), mids in MOVES.items():
+        i0 = np.arange(max(0, -di), n - max(0, di))
+        j0 = np.arange(max(0, -dj), n - max(0, dj))
+        src = idx[np.ix_(i0, j0)].ravel()
+        dst = idx[np.ix_(i0 + di, j0 + dj)].ravel()
+        w = float(np.hypot(di * (a[1] - a[0]), dj * (b[1] - b[0])))
+        m = [idx[np.ix_(i0 + mi, j0 + mj)].ravel() for mi, mj in mids]
+        m += [src] * (2 - len(m))  # pad: the source itself is always checked
+        ii.append(src)
+        jj.append(dst)
+        ww.append(np.full(src.shape, w))
+        via.append(np.stack(m, 1))
+    ei, ej = np.concatenate(ii), np.concatenate(jj)
+    order = np.lexsort((ej, ei))
+    arrays = (nodes, ei[order], ej[order], np.concatenate(ww)[order], np.concatenate(via)[order])
+    for arr in arrays:
+        arr.flags.writeable = False
+    cell = np.array([a[1] - a[0], b[1] - b[0]])
+    return ConfigGrid(n, arrays[0], cell, *arrays[1:])
+
+
+@dataclass(frozen=True, eq=False)
+class GridLinks:
+    """An arm's link segments at every grid node, split by what they depend on.
+
+    Link 1 depends on ``q1`` only, so it is kept once per grid row (``n`` segments, repeated
+    over the ``n`` values of ``q2``); link 2 at every node (``n*n`` segments). Each segment is
+    its start ``p0`` (k, 2) [m], direction ``d`` (k, 2) [m] and squared length ``a`` (k,) [m^2].
+    """
+
+    n: int
+    link1: tuple[np.ndarray, np.ndarray, np.ndarray]
+    link2: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@functools.lru_cache(maxsize=8)
+def grid_links(arm: ArmGeometry, n: int) -> GridLinks:
+    """The link segments of ``arm`` at the nodes of its ``n`` x ``n`` grid."""
+    nodes = config_grid(tuple(map(tuple, arm.limits)), n).nodes
+    starts, ends = arm.segments(nodes)  # (n*n, 2 links, 2)
+    d = ends - starts
+    a = np.sum(d * d, -1)
+    link1 = (starts[::n, 0], d[::n, 0], a[::n, 0])
+    link2 = (starts[:, 1], d[:, 1], a[:, 1])
+    for arr in (*link1, *link2):
+        arr.flags.writeable = False
+    return GridLinks(n, link1, link2)

@@ -1,0 +1,223 @@
+"""The exact planner's caches and shortcuts give exactly what the plain computation gives."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sharedtable.board import Cell, Owner
+from sharedtable.geometry import segment_distance, segments_to_segment_distance
+from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
+from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
+from sharedtable.sim.planning.exact import ExactGridPlanner
+from sharedtable.sim.planning.grid import config_grid
+from sharedtable.sim.planning.maps import grid_map
+
+N = 96
+
+
+@pytest.fixture(scope="module")
+def arms(layouts):
+    g = layouts["hard"].geometry
+    return g, g.arm(Owner.ROBOT), g.arm(Owner.HUMAN)
+
+
+def random_q(arm, rng) -> np.ndarray:
+    lim = arm.limits
+    return lim[:, 0] + rng.random(2) * (lim[:, 1] - lim[:, 0])
+
+
+def reference_grid_path(planner, start, goal, checker):
+    """The exact planner's grid search as first written: the map from the checker's own
+    vectorised validity, every edge and link in one COO matrix, no cache, no component test."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    grid = config_grid(tuple(map(tuple, checker.arm.limits)), planner.grid)
+    nodes, ei, ej, ew, via = grid.nodes, grid.ei, grid.ej, grid.ew, grid.via
+    free = checker.valid_many(nodes)
+    keep = free[ei] & free[ej] & free[via[:, 0]] & free[via[:, 1]]
+    n_all = len(nodes)
+    s_id, g_id = n_all, n_all + 1
+    cell = (checker.arm.limits[:, 1] - checker.arm.limits[:, 0]) / (planner.grid - 1)
+    links = []
+    for vid, q in ((s_id, start), (g_id, goal)):
+        cand = np.flatnonzero(np.all(np.abs(nodes - q) <= 2.01 * cell, axis=1) & free)
+        near = np.array([k for k in cand if checker.segment_valid(q, nodes[k], planner.step)])
+        if near.size == 0:
+            return None
+        links.append((np.full(near.size, vid), near, np.linalg.norm(nodes[near] - q, axis=1)))
+    for _ in range(30):
+        i = np.concatenate([ei[keep]] + [lk[0] for lk in links])
+        j = np.concatenate([ej[keep]] + [lk[1] for lk in links])
+        w = np.concatenate([ew[keep]] + [lk[2] for lk in links])
+        graph = csr_matrix((w, (i, j)), shape=(n_all + 2, n_all + 2))
+        dist, pred = dijkstra(graph, directed=False, indices=s_id, return_predecessors=True)
+        if not np.isfinite(dist[g_id]):
+            return None
+        chain = [g_id]
+        while chain[-1] != s_id:
+            chain.append(int(pred[chain[-1]]))
+        chain.reverse()
+        pts = np.array([start] + [nodes[k] for k in chain[1:-1]] + [goal])
+        bad = [
+            k
+            for k in range(1, len(chain) - 2)
+            if not planner._segments_valid(pts[k], pts[k + 1 : k + 2], checker)[0]
+        ]
+        if not bad:
+            return pts
+        for k in bad:
+            a, b = chain[k], chain[k + 1]
+            keep = keep & ~(((ei == a) & (ej == b)) | ((ei == b) & (ej == a)))
+    return None
+
+
+@settings(max_examples=300)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=8, max_size=8))
+def test_many_to_one_kernel_is_bit_identical_to_segment_distance(v):
+    p0, p1, q0, q1 = (np.array(v[k : k + 2]) for k in range(0, 8, 2))
+    d1, d2 = p1 - p0, q1 - q0
+    a, e = np.sum(d1 * d1), float(np.sum(d2 * d2))
+    if a <= 1e-15 or e <= 1e-15:
+        return
+    fast = segments_to_segment_distance(p0[None], d1[None], a[None], q0, d2, e)
+    assert fast[0] == segment_distance(p0, p1, q0, q1)
+
+
+def test_many_to_one_kernel_batches_like_segment_distance():
+    rng = np.random.default_rng(3)
+    p0, p1 = rng.uniform(-1, 1, (2, 5000, 2))
+    q0, q1 = rng.uniform(-1, 1, (2, 2))
+    d1, d2 = p1 - p0, q1 - q0
+    fast = segments_to_segment_distance(p0, d1, np.sum(d1 * d1, -1), q0, d2, float(np.sum(d2 * d2)))
+    assert np.array_equal(fast, segment_distance(p0, p1, q0, q1))
+
+
+def test_many_to_one_kernel_rejects_degenerate_segments():
+    z = np.zeros((1, 2))
+    with pytest.raises(ValueError, match="positive length"):
+        segments_to_segment_distance(z, z, np.zeros(1), np.zeros(2), np.ones(2), 2.0)
+
+
+@pytest.mark.parametrize("owner", list(Owner))
+def test_cached_maps_equal_the_checkers_own_validity(arms, owner):
+    """On seeded random obstacle poses (and margins), the cached map of the grid nodes is
+    bit-for-bit the checker's vectorised validity, cold and warm."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+    rng = np.random.default_rng(4)
+    nodes = config_grid(tuple(map(tuple, arm.limits)), N).nodes
+    for _ in range(12):
+        chk = ArmObstacleChecker(arm, other, random_q(other, rng), float(rng.choice([0, 0.02])))
+        clear_caches()
+        cold = grid_map(chk.key, N).free
+        warm = grid_map(chk.key, N).free
+        assert np.array_equal(cold, chk.valid_many(nodes))
+        assert np.array_equal(warm, cold)
+    assert cache_stats()["grid maps"] == (1, 1)
+
+
+def test_all_of_map_is_the_and_of_its_members(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(5)
+    nodes = config_grid(tuple(map(tuple, robot.limits)), N).nodes
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    for _ in range(5):
+        chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.02)
+        both = AllOf([chk, rest])
+        expected = chk.valid_many(nodes) & rest.valid_many(nodes)
+        assert np.array_equal(grid_map(both.key, N).free, expected)
+        assert np.array_equal(both.valid_many(nodes), expected)
+
+
+def test_free_graph_is_the_canonical_csr_of_its_edges(arms):
+    from scipy.sparse import csr_matrix
+
+    g, robot, human = arms
+    chk = ArmObstacleChecker(robot, human, human.choose_ik(g.cell_xy(Cell(3, 7))), 0.02)
+    gm = grid_map(chk.key, N)
+    grid = gm.grid
+    ref = csr_matrix((grid.ew[gm.keep], (grid.ei[gm.keep], grid.ej[gm.keep])), shape=(N * N,) * 2)
+    assert np.array_equal(ref.indptr, gm.indptr)
+    assert np.array_equal(ref.indices, grid.ej[gm.keep])
+    assert np.array_equal(ref.data, grid.ew[gm.keep])
+
+
+def test_component_test_agrees_with_dijkstra(arms):
+    """Two free nodes share a component exactly when Dijkstra on the free graph links them,
+    on seeded random obstacle poses."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    g, robot, human = arms
+    rng = np.random.default_rng(6)
+    split = 0
+    for _ in range(8):
+        rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+        chk = AllOf([ArmObstacleChecker(robot, human, random_q(human, rng), 0.02), rest])
+        gm = grid_map(chk.key, N)
+        grid = gm.grid
+        graph = csr_matrix((grid.ew[gm.keep], grid.ej[gm.keep], gm.indptr), shape=(N * N,) * 2)
+        free = np.flatnonzero(gm.free)
+        src = int(rng.choice(free))
+        dist = dijkstra(graph, directed=False, indices=src)
+        for dst in rng.choice(free, 40):
+            assert gm.connected(np.array([src]), np.array([dst])) == np.isfinite(dist[dst])
+        split += not np.all(np.isfinite(dist[free]))
+    assert split  # some poses do split the free space
+
+
+def test_grid_search_equals_the_plain_search(arms):
+    """Seeded queries between random configurations and IK goals (solvable and not): the
+    grid path (or its absence) is exactly that of the uncached search over every edge."""
+    g, robot, human = arms
+    rng = np.random.default_rng(8)
+    planner = ExactGridPlanner(grid=N)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    outcomes = set()
+    compared = 0
+    while compared < 30:
+        qh = human.choose_ik(g.cell_xy(Cell(int(rng.integers(g.rows)), int(rng.integers(g.cols)))))
+        chk = AllOf([ArmObstacleChecker(robot, human, qh, 0.02), rest])
+        start = robot.choose_ik(g.cell_xy(Cell(int(rng.integers(g.rows)), int(rng.integers(15)))))
+        goal = random_q(robot, rng) if compared % 3 == 0 else robot.ik(g.cell_xy(Cell(6, 7)))[0]
+        if not (chk.valid(*start) and chk.valid(*goal)):
+            continue
+        got = planner._grid_path(start, goal, chk)
+        ref = reference_grid_path(planner, start, goal, chk)
+        assert (got is None) == (ref is None)
+        if got is not None:
+            assert np.array_equal(got, ref)
+        outcomes.add(got is None)
+        compared += 1
+    assert outcomes == {True, False}
+
+
+def test_cached_plans_equal_fresh_plans(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(9)
+    planner = ExactGridPlanner(grid=N)
+    qh = human.choose_ik(g.cell_xy(Cell(3, 7)))
+    chk = ArmObstacleChecker(robot, human, qh, 0.02)
+    for _ in range(10):
+        start, goal = random_q(robot, rng), random_q(robot, rng)
+        clear_caches()
+        fresh = planner.plan(start, goal, chk)
+        again = planner.plan(start, goal, ArmObstacleChecker(robot, human, qh.copy(), 0.02))
+        assert fresh.status == again.status
+        assert (fresh.path is None and again.path is None) or np.array_equal(fresh.path, again.path)
+        if again.path is not None:
+            again.path[:] = 0.0  # a caller may write to its path: the cache is not affected
+            assert np.array_equal(planner.plan(start, goal, chk).path, fresh.path)
+    assert cache_stats()["plan results"][0] >= 2
+
+
+def test_lru_cache_is_bounded_and_recent_first():
+    cache: LruCache[int] = LruCache("test", 2)
+    calls = []
+    for k in (1, 2, 1, 3, 2):
+        cache.get(k, lambda k=k: calls.append(k) or k)
+    assert calls == [1, 2, 3, 2] and len(cache) == 2
+    cache.clear()
+    assert len(cache) == 0 and (cache.hits, cache.misses) == (0, 0)
