@@ -1,5 +1,7 @@
 """The exact planner's caches and shortcuts give exactly what the plain computation gives."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -211,6 +213,25 @@ def test_cached_plans_equal_fresh_plans(arms):
             again.path[:] = 0.0  # a caller may write to its path: the cache is not affected
             assert np.array_equal(planner.plan(start, goal, chk).path, fresh.path)
     assert cache_stats()["plan results"][0] >= 2
+
+
+def test_relaxed_margin_is_the_vectorised_rule(arms):
+    """The scalar fast path of ``relaxed_for`` gives the margin of the vectorised rule, for
+    starts far from, near and inside the obstacle's margin."""
+    g, robot, human = arms
+    rng = np.random.default_rng(10)
+    relaxed = 0
+    for _ in range(300):
+        chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.05)
+        q = random_q(robot, rng)
+        c = float(chk.clearance(q))
+        assert math.isclose(chk.clearance_at(*q), c, abs_tol=1e-12)
+        expected = chk.margin if c >= chk.margin else max(0.0, c - 1e-3)
+        got = chk.relaxed_for(q)
+        assert got.margin == expected
+        assert (got is chk) == (c >= chk.margin)
+        relaxed += got is not chk
+    assert relaxed > 10
 
 
 def test_lru_cache_is_bounded_and_recent_first():

@@ -14,6 +14,10 @@ import numpy as np
 from sharedtable.geometry import ArmGeometry, capsule_clearance, segment_distance_xy
 from sharedtable.sim.planning.maps import Constraint
 
+# [m] bound on the difference between the scalar and the vectorised clearance (both exact to
+# about 1e-16 m): a start this far beyond the margin is beyond it in both.
+_ROUND_OFF_M = 1e-9
+
 
 class ArmObstacleChecker:
     """Is a configuration of ``arm`` clear of ``other`` (at ``q_other``) by ``margin`` [m]?
@@ -43,7 +47,14 @@ class ArmObstacleChecker:
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
         to the start's own clearance (minus 1 mm, not below 0), so the arm may move anywhere
-        that is no closer than it already is."""
+        that is no closer than it already is.
+
+        A start clear of the margin by more than round-off is recognised by the scalar
+        :meth:`clearance_at`; only a start near or inside the margin pays for the vectorised
+        :meth:`clearance`, which sets the relaxed margin exactly as it always did.
+        """
+        if self.clearance_at(float(q_start[0]), float(q_start[1])) >= self.margin + _ROUND_OFF_M:
+            return self
         c = float(self.clearance(q_start))
         if c >= self.margin:
             return self
