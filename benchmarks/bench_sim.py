@@ -1,41 +1,70 @@
-"""Simulator benchmarks: planners side by side on the simulator's own queries, and episodes.
+"""Simulator benchmarks, side by side in one run: planners on the simulator's own queries,
+episodes against the symbolic game, and the exact planner's path cost against a finer grid.
 
-Run: ``python benchmarks/bench_sim.py [--seeds 3] [--episodes 10]``.
+Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [--against SRC]``
+(``--profile`` prints cProfile's top entries of hard episodes instead).
 
-1. Records every planning query of seeded ``hard`` episodes (both robot policies, exact
-   planner), then replays the same fixed set through every backend in one run: median planning
-   time and path cost, over all queries and over those that need a search (the straight
-   joint-space line is not free), and the ratios exact vs RRT*.
-2. The same on a seeded set of solvable blocked queries (robot reaching around the human arm,
-   from ``tests/sim/test_planning.py``), where every backend really searches.
-3. Median wall time of a whole ``hard``/supportive episode per planner.
+Every measurement runs in fresh child processes (one per source tree and round, alternated), so
+``--against SRC`` (the ``src`` of another checkout, e.g. a ``git worktree`` of an older commit)
+is measured under the same machine load as this tree; figures are medians over rounds (2 cores
+shared: timings are noisy, ratios side by side are what count). Per child:
+
+1. Planning queries: every query the simulator asked its planner in seeded ``hard`` episodes
+   (both robot policies, exact planner), replayed in order through each backend with the
+   planning caches cleared first (so repeats inside the set hit, as in an episode): queries per
+   second over all of them and over those needing a search (straight line blocked). Then a
+   seeded set of blocked queries (robot around the human's arm, ``tests/sim/test_planning.py``).
+2. Episodes: wall time of ``simulate_episode`` (exact planner) per condition (easy/hard x
+   task-oriented/supportive) and seed, and of the symbolic game (:func:`sharedtable.game.play`)
+   of the same policies and seeds; their ratio. One ``fig2`` episode first warms the imports
+   (caches stay warm across the episodes of a child, as in a worker of ``reproduce``).
+3. Path cost of the exact planner (96 cells per joint) against the same planner on a 384-cell
+   grid, on the blocked queries both solve.
+
+The episodes' metrics of the two trees are compared too (they should be identical).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from sharedtable.conflicts import ConflictModel
-from sharedtable.layout import load_layout
-from sharedtable.policies import make_human_policy, make_robot_policy
-from sharedtable.sim.config import SimConfig
-from sharedtable.sim.planning import PLANNERS, make_planner
-from sharedtable.sim.world import World
+HERE = Path(__file__).resolve()
+CONDITIONS = [(lay, rob) for lay in ("easy", "hard") for rob in ("task-oriented", "supportive")]
+PLANNERS = ("exact", "ompl-rrtstar", "ompl-rrtconnect")
 
 
-def record_queries(lay, cfg, seeds: int) -> list:
-    """Every (start, goal, checker) the simulator asked its planner, in seeded episodes."""
+# ------------------------------------------------------------------ child: measurements
+def _clear_planning_caches() -> None:
+    try:
+        from sharedtable.sim.planning.cache import clear_caches
+    except ImportError:  # a source tree from before the planning caches (--against)
+        return
+    clear_caches()
+
+
+def record_queries(seeds: int) -> list:
+    """Every (start, goal, checker) the simulator asked its planner in seeded hard episodes."""
+    from sharedtable.conflicts import ConflictModel
+    from sharedtable.layout import load_layout
+    from sharedtable.policies import make_human_policy, make_robot_policy
+    from sharedtable.sim.config import SimConfig
+    from sharedtable.sim.world import World
+
+    lay = load_layout("hard")
     model = ConflictModel.for_layout(lay)
     queries = []
     for robot in ("task-oriented", "supportive"):
         for seed in range(seeds):
-            world = World(lay, cfg, planner="exact", seed=seed)
+            world = World(lay, SimConfig(), planner="exact", seed=seed)
             inner = world.planner.plan
 
             def spy(start, goal, checker, rng, inner=inner):
@@ -51,100 +80,226 @@ def record_queries(lay, cfg, seeds: int) -> list:
     return queries
 
 
-def replay(queries: list, cfg) -> dict[str, np.ndarray]:
-    """Per backend: (planning time [s], path cost [rad]) of every query, same seeds."""
+def replay(queries: list, planners) -> dict:
+    """Per backend: planning time [s] and path cost [rad] of every query, caches cleared."""
+    from sharedtable.sim.config import SimConfig
+    from sharedtable.sim.planning import make_planner
+
     out = {}
-    for name in PLANNERS:
-        planner = make_planner(name, cfg)
+    for name in planners:
+        planner = make_planner(name, SimConfig())
+        _clear_planning_caches()
         rows = []
         for k, (start, goal, chk) in enumerate(queries):
             t0 = time.perf_counter()
             r = planner.plan(start, goal, chk, np.random.default_rng(k))
             rows.append((time.perf_counter() - t0, r.cost))
-        out[name] = np.array(rows)
+        out[name] = rows
     return out
+
+
+def blocked_queries(n: int) -> list:
+    from sharedtable.layout import load_layout
+
+    sys.path.insert(0, str(HERE.parents[1] / "tests" / "sim"))
+    from test_planning import queries
+
+    return queries(load_layout("hard"), n, seed=11)
+
+
+def episodes(seeds: int) -> dict:
+    """Per condition: [(sim wall [s], game wall [s], sim metrics)] per seed."""
+    from sharedtable.conflicts import ConflictModel
+    from sharedtable.game import play
+    from sharedtable.layout import load_layout
+    from sharedtable.policies import make_human_policy, make_robot_policy
+    from sharedtable.sim.world import simulate_episode
+
+    simulate_episode(load_layout("fig2"), "supportive", "closest", "exact", 0)  # imports
+    out = {}
+    for lay_name, robot in CONDITIONS:
+        lay = load_layout(lay_name)
+        rows = []
+        for seed in range(seeds):
+            t0 = time.perf_counter()
+            _, met = simulate_episode(lay, robot, "closest", "exact", seed)
+            t1 = time.perf_counter()
+            model = ConflictModel.for_layout(lay)
+            play(
+                lay.state,
+                make_robot_policy(robot, model),
+                make_human_policy("closest", model),
+                model,
+                np.random.default_rng(seed),
+            )
+            t2 = time.perf_counter()
+            d = met.as_dict()
+            metrics = {k: v for k, v in d.items() if k not in ("planning_time_s", "turn_log")}
+            rows.append((t1 - t0, t2 - t1, metrics))
+        out[f"{lay_name}/{robot}"] = rows
+    return out
+
+
+def path_costs(n: int) -> list:
+    """(cost on 96 cells, cost on 384 cells) [rad] of each blocked query (inf: unsolved)."""
+    from sharedtable.sim.planning.exact import ExactGridPlanner
+
+    coarse, fine = ExactGridPlanner(grid=96), ExactGridPlanner(grid=384)
+    return [(coarse.plan(s, g, c).cost, fine.plan(s, g, c).cost) for s, g, c in blocked_queries(n)]
+
+
+def child(spec: dict) -> dict:
+    out: dict = {}
+    if spec.get("episodes"):
+        out["episodes"] = episodes(spec["episodes"])
+    if spec.get("planners"):
+        qs = record_queries(spec["seeds"])
+        step = 0.02
+        out["search"] = [
+            bool(chk.valid(*g) and not chk.segment_valid(s, g, step)) for s, g, chk in qs
+        ]
+        out["queries"] = replay(qs, spec["planners"])
+        if spec.get("blocked"):
+            out["blocked"] = replay(blocked_queries(spec["blocked"]), spec["planners"])
+    if spec.get("costs"):
+        out["costs"] = path_costs(spec["costs"])
+    return out
+
+
+# ---------------------------------------------------------------- parent: orchestration
+def run_child(src: Path, spec: dict) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(src))
+    res = subprocess.run(
+        [sys.executable, str(HERE), "--child", json.dumps(spec)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if res.returncode:
+        sys.exit(f"child ({src}) failed:\n{res.stderr}")
+    return json.loads(res.stdout.splitlines()[-1])
+
+
+def med(xs) -> float:
+    return statistics.median(xs) if len(xs) else float("nan")
+
+
+def qps(rows, mask=None) -> float:
+    t = np.array([r[0] for r in rows])
+    if mask is not None:
+        t = t[np.asarray(mask)]
+    return len(t) / t.sum() if t.sum() > 0 else float("nan")
+
+
+def report(runs: dict[str, list[dict]]) -> None:
+    names = list(runs)
+    first = {n: runs[n][0] for n in names}
+    qs = first[names[0]]
+    search = np.array(qs["search"])
+    n_q = len(search)
+    print(
+        f"\n1. Planning queries: {n_q} recorded from seeded hard episodes "
+        f"({int(search.sum())} need a search); queries per second, replayed with caches cleared"
+    )
+    head = "".join(f"{n + ': all':>16s}{'search':>10s}" for n in names)
+    print(f"{'planner':16s}{head}")
+    for planner in qs["queries"]:
+        cells = ""
+        for n in names:
+            rounds = [r["queries"][planner] for r in runs[n] if planner in r.get("queries", {})]
+            cells += f"{med([qps(r) for r in rounds]):16.0f}"
+            cells += f"{med([qps(r, search) for r in rounds]):10.1f}"
+        print(f"{planner:16s}{cells}")
+    if "blocked" in qs:
+        nb = len(qs["blocked"]["exact"])
+        print(f"\n   {nb} seeded blocked queries (robot around the human's arm): queries/s, solved")
+        for planner in qs["blocked"]:
+            cells = ""
+            for n in names:
+                rows = first[n]["blocked"][planner]
+                solved = sum(np.isfinite(r[1]) for r in rows)
+                cells += f"{qps(rows):16.1f}{solved:7d}/{nb}"
+            print(f"{planner:16s}{cells}")
+    print("\n2. Episode wall time [ms], medians over seeds then rounds; ratio = episode / game")
+    head = "".join(f"{n + ': sim':>14s}{'game':>8s}{'ratio':>7s}" for n in names)
+    print(f"{'condition':24s}{head}" + ("   speed-up" if len(names) > 1 else ""))
+    sims = {}
+    for cond in first[names[0]]["episodes"]:
+        cells = ""
+        for n in names:
+            sim = med([med([e[0] for e in r["episodes"][cond]]) for r in runs[n]])
+            game = med([med([e[1] for e in r["episodes"][cond]]) for r in runs[n]])
+            sims[n] = sim
+            cells += f"{1e3 * sim:14.1f}{1e3 * game:8.2f}{sim / game:7.1f}"
+        if len(names) > 1:
+            cells += f"{sims[names[1]] / sims[names[0]]:10.1f}x"
+        print(f"{cond:24s}{cells}")
+    if len(names) > 1:
+        a, b = (first[n]["episodes"] for n in names)
+        same = all([e[2] for e in a[c]] == [e[2] for e in b[c]] for c in a)
+        print(f"   episode metrics identical in both trees: {same}")
+    for n in names:
+        if "costs" in first[n]:
+            c = np.array(first[n]["costs"])
+            ok = np.isfinite(c).all(axis=1)
+            ratio = c[ok, 0] / c[ok, 1]
+            print(
+                f"\n3. [{n}] exact path cost / 384-cell grid on {int(ok.sum())} solved blocked "
+                f"queries: median {np.median(ratio):.4f}, "
+                f"max {ratio.max():.4f}"
+            )
+
+
+def profile(n: int) -> None:
+    import cProfile
+    import pstats
+
+    from sharedtable.layout import load_layout
+    from sharedtable.sim.world import simulate_episode
+
+    lay = load_layout("hard")
+    simulate_episode(load_layout("fig2"), "supportive", "closest", "exact", 0)
+    for robot in ("task-oriented", "supportive"):
+        prof = cProfile.Profile()
+        prof.enable()
+        for seed in range(n):
+            simulate_episode(lay, robot, "closest", "exact", seed)
+        prof.disable()
+        print(f"\n=== hard / {robot}, {n} seeds ===")
+        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+        pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=3, help="hard episodes per policy recorded")
+    ap.add_argument("--episodes", type=int, default=8, help="seeds per episode condition")
     ap.add_argument("--blocked", type=int, default=20)
+    ap.add_argument("--against", type=Path, help="src directory of another tree to compare")
+    ap.add_argument("--profile", type=int, metavar="N", help="profile N hard episodes")
+    ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
-    lay = load_layout("hard")
-    cfg = SimConfig()
-    qs = record_queries(lay, cfg, args.seeds)
-    step = cfg.collision_step_rad
-    search = np.array([chk.valid(*g) and not chk.segment_valid(s, g, step) for s, g, chk in qs])
-    goal_blocked = np.array([not chk.valid(*g) for s, g, chk in qs])
-    print(
-        f"{len(qs)} planning queries recorded from {2 * args.seeds} seeded hard episodes: "
-        f"{int(search.sum())} need a search (straight line blocked), {int(goal_blocked.sum())} "
-        "have their goal blocked (every backend answers at once), the rest are free"
-    )
-    res = replay(qs, cfg)
-    mask = search
-    print(
-        f"{'planner':16s} {'all: ms':>9s} {'cost':>7s} {'search: ms':>12s} {'cost':>7s} "
-        f"{'failed':>7s}"
-    )
-    for name, a in res.items():
-        fin = np.isfinite(a[:, 1])
-        bl = a[mask & fin]
-        print(
-            f"{name:16s} {1e3 * np.median(a[:, 0]):9.3f} {np.median(a[fin, 1]):7.3f} "
-            f"{1e3 * np.median(a[mask, 0]) if mask.any() else float('nan'):12.2f} "
-            f"{np.median(bl[:, 1]) if len(bl) else float('nan'):7.3f} {int((~fin).sum()):7d}"
-        )
-    e, r = res["exact"], res["ompl-rrtstar"]
-    both = np.isfinite(e[:, 1]) & np.isfinite(r[:, 1]) & (r[:, 1] > 0)
-    print(
-        f"time ratio rrtstar/exact, median over all queries: "
-        f"{np.median(r[:, 0]) / np.median(e[:, 0]):.0f}x; per query median: "
-        f"{np.median(r[:, 0] / e[:, 0]):.0f}x"
-    )
-    if mask.any():
-        print(
-            f"time ratio on search queries (medians): "
-            f"{np.median(r[mask, 0]) / np.median(e[mask, 0]):.1f}x"
-        )
-    print(
-        f"cost ratio exact/rrtstar per query: median {np.median(e[both, 1] / r[both, 1]):.4f}, "
-        f"max {np.max(e[both, 1] / r[both, 1]):.4f} ({int(both.sum())} queries solved by both)"
-    )
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sim"))
-    from test_planning import queries as blocked_queries
-
-    bq = blocked_queries(lay, args.blocked, seed=11)
-    print(f"\n{len(bq)} seeded blocked queries (robot around the human's arm)")
-    rows = replay(bq, cfg)
-    for name in PLANNERS:
-        fin = np.isfinite(rows[name][:, 1])
-        print(
-            f"{name:16s} median {1e3 * np.median(rows[name][:, 0]):8.2f} ms, median cost "
-            f"{np.median(rows[name][fin, 1]):.3f} rad, solved {int(fin.sum())}/{len(bq)}"
-        )
-    e, r = rows["exact"], rows["ompl-rrtstar"]
-    ok = np.isfinite(e[:, 1]) & np.isfinite(r[:, 1])
-    print(
-        f"time ratio rrtstar/exact (medians): {np.median(r[:, 0]) / np.median(e[:, 0]):.1f}x; "
-        f"cost ratio exact/rrtstar: median {np.median(e[ok, 1] / r[ok, 1]):.3f}, "
-        f"max {np.max(e[ok, 1] / r[ok, 1]):.3f}"
-    )
-    model = ConflictModel.for_layout(lay)
-    print(f"\nepisode wall time, hard / supportive, {args.episodes} seeds")
-    for name in PLANNERS:
-        walls = []
-        for seed in range(args.episodes):
-            w = World(lay, cfg, planner=name, seed=seed)
-            t0 = time.perf_counter()
-            w.run_episode(
-                make_robot_policy("supportive", model),
-                make_human_policy("closest", model),
-                np.random.default_rng(seed),
-            )
-            walls.append(time.perf_counter() - t0)
-        print(f"{name:16s} median {1000 * statistics.median(walls):8.1f} ms")
+    if args.child:
+        print(json.dumps(child(json.loads(args.child))))
+        return
+    if args.profile:
+        profile(args.profile)
+        return
+    trees = {"this": HERE.parents[1] / "src"}
+    if args.against:
+        trees["against"] = args.against.resolve()
+    for name, src in trees.items():
+        print(f"{name}: {src}")
+    runs: dict[str, list[dict]] = {n: [] for n in trees}
+    for k in range(args.rounds):
+        for name, src in trees.items():
+            spec = {"episodes": args.episodes, "seeds": args.seeds, "planners": ["exact"]}
+            if k == 0:
+                spec |= {"planners": list(PLANNERS), "blocked": args.blocked, "costs": args.blocked}
+            runs[name].append(run_child(src, spec))
+    report(runs)
 
 
 if __name__ == "__main__":

@@ -31,9 +31,8 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
-        seg_s, seg_e = other.segments(self.q_other)
-        self._obs = [(seg_s[i], seg_e[i]) for i in range(2)]
-        self._obs_py = [(tuple(map(float, a)), tuple(map(float, b))) for a, b in self._obs]
+        base, elbow, hand = (tuple(p) for p in other.fk(self.q_other).tolist())
+        self._obs_py = [(base, elbow), (elbow, hand)]  # the obstacle's links, plain floats
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))

@@ -74,7 +74,7 @@ class ExactGridPlanner:
 
         gm = grid_map(checker.key, self.grid)
         grid = gm.grid
-        nodes, ei, ej = grid.nodes, grid.ei, grid.ej
+        nodes, ej = grid.nodes, grid.ej
         n_all = self.grid * self.grid
         # Virtual start and goal nodes, linked to free grid nodes they see directly. Those lie
         # among the free nodes near each end: if no two of these share a component, or no two
@@ -94,7 +94,7 @@ class ExactGridPlanner:
         # of the kept edges (sorted, as the grid stores them) plus the two virtual rows.
         keep = gm.keep
         for _ in range(30):
-            indptr = gm.indptr if keep is gm.keep else grid.indptr(keep, n_all)
+            indptr = gm.indptr if keep is gm.keep else grid.indptr(keep)
             graph = csr_matrix(
                 (
                     np.concatenate([grid.ew[keep], *links_w]),
@@ -117,15 +117,16 @@ class ExactGridPlanner:
                 return pts
             keep = keep.copy()
             for k in bad:
-                a, b = chain[k], chain[k + 1]
-                keep &= ~(((ei == a) & (ej == b)) | ((ei == b) & (ej == a)))
+                e = grid.edge_index(chain[k], chain[k + 1])
+                if e >= 0:
+                    keep[e] = False
         return None
 
     def _close_free(self, q, gm: GridMap, checker) -> np.ndarray:
         """Free grid nodes within two cells of ``q`` (max-norm)."""
         lim = checker.arm.limits
         cell = (lim[:, 1] - lim[:, 0]) / (self.grid - 1)
-        return np.flatnonzero(np.all(np.abs(gm.grid.nodes - q) <= 2.01 * cell, axis=1) & gm.free)
+        return np.flatnonzero(gm.grid.near(q, 2.01 * cell) & gm.free)
 
     def _visible(self, q, cand, nodes, checker) -> np.ndarray:
         """The nodes ``cand`` reachable from ``q`` in a straight collision-free line."""

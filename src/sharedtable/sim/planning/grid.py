@@ -40,6 +40,9 @@ class ConfigGrid:
         ei, ej: (E,) edge end nodes, sorted by (ei, ej).
         ew: (E,) edge lengths [rad].
         via: (E, 2) nodes an edge passes through (padded with ``ei``).
+        axes: the ``n`` values of each joint [rad] (``nodes[i * n + j] == (axes[0][i],
+            axes[1][j])``).
+        row_start: (n*n + 1,) where each source node's edges begin in ``ei``.
     """
 
     n: int
@@ -49,15 +52,32 @@ class ConfigGrid:
     ej: np.ndarray
     ew: np.ndarray
     via: np.ndarray
+    axes: tuple[np.ndarray, np.ndarray]
+    row_start: np.ndarray
+
+    def edge_index(self, a: int, b: int) -> int:
+        """Position of the edge between nodes ``a`` and ``b`` (either way round), else -1."""
+        for i, j in ((a, b), (b, a)):
+            lo, hi = self.row_start[i], self.row_start[i + 1]
+            k = lo + int(np.searchsorted(self.ej[lo:hi], j))
+            if k < hi and self.ej[k] == j:
+                return int(k)
+        return -1
+
+    def near(self, q: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """Mask (n*n,) of the nodes within ``reach`` (2,) [rad] of ``q`` along each joint."""
+        m0 = np.abs(self.axes[0] - q[0]) <= reach[0]
+        m1 = np.abs(self.axes[1] - q[1]) <= reach[1]
+        return (m0[:, None] & m1[None, :]).ravel()
 
     def edges_free(self, free: np.ndarray) -> np.ndarray:
         """Mask (E,) of edges whose ends and passed-through nodes are all free."""
         return free[self.ei] & free[self.ej] & free[self.via[:, 0]] & free[self.via[:, 1]]
 
-    def indptr(self, keep: np.ndarray, rows: int) -> np.ndarray:
-        """CSR row pointers (rows + 1,) of the kept edges (rows >= n*n; extra rows empty)."""
-        counts = np.bincount(self.ei[keep], minlength=rows)
-        return np.concatenate([[0], np.cumsum(counts)])
+    def indptr(self, keep: np.ndarray) -> np.ndarray:
+        """CSR row pointers (n*n + 1,) of the kept edges (``keep`` (E,) bool)."""
+        kept_before = np.concatenate([[0], np.cumsum(keep)])
+        return kept_before[self.row_start]
 
 
 @functools.lru_cache(maxsize=8)
@@ -84,10 +104,11 @@ def config_grid(limits: tuple[tuple[float, float], tuple[float, float]], n: int)
     ei, ej = np.concatenate(ii), np.concatenate(jj)
     order = np.lexsort((ej, ei))
     arrays = (nodes, ei[order], ej[order], np.concatenate(ww)[order], np.concatenate(via)[order])
-    for arr in arrays:
+    row_start = np.concatenate([[0], np.cumsum(np.bincount(arrays[1], minlength=n * n))])
+    for arr in (*arrays, a, b, row_start):
         arr.flags.writeable = False
     cell = np.array([a[1] - a[0], b[1] - b[0]])
-    return ConfigGrid(n, arrays[0], cell, *arrays[1:])
+    return ConfigGrid(n, arrays[0], cell, *arrays[1:], (a, b), row_start)
 
 
 @dataclass(frozen=True, eq=False)

@@ -99,7 +99,7 @@ def _compute_grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
         free = free & free_nodes(constraint, n)
     keep = grid.edges_free(free)
     size = n * n
-    indptr = grid.indptr(keep, size)
+    indptr = grid.indptr(keep)
     graph = csr_matrix((grid.ew[keep], grid.ej[keep], indptr), shape=(size, size))
     _, labels = connected_components(graph, directed=False)
     for arr in (free, keep, indptr, labels):
