@@ -19,7 +19,8 @@ shared: timings are noisy, ratios side by side are what count). Per child:
    of the same policies and seeds; their ratio. One ``fig2`` episode first warms the imports
    (caches stay warm across the episodes of a child, as in a worker of ``reproduce``).
 3. Path cost of the exact planner (96 cells per joint) against the same planner on a 384-cell
-   grid, on the blocked queries both solve.
+   grid, on the blocked queries both solve: the benchmark's set and 60 more seeded queries,
+   for the default planner and (this tree) with corner cutting (``refine_rounds=2``).
 
 The episodes' metrics of the two trees are compared too (they should be identical).
 """
@@ -98,13 +99,13 @@ def replay(queries: list, planners) -> dict:
     return out
 
 
-def blocked_queries(n: int) -> list:
+def blocked_queries(n: int, seed: int = 11) -> list:
     from sharedtable.layout import load_layout
 
     sys.path.insert(0, str(HERE.parents[1] / "tests" / "sim"))
     from test_planning import queries
 
-    return queries(load_layout("hard"), n, seed=11)
+    return queries(load_layout("hard"), n, seed=seed)
 
 
 def episodes(seeds: int) -> dict:
@@ -140,12 +141,24 @@ def episodes(seeds: int) -> dict:
     return out
 
 
-def path_costs(n: int) -> list:
-    """(cost on 96 cells, cost on 384 cells) [rad] of each blocked query (inf: unsolved)."""
+def path_costs(sets: list[tuple[int, int]], refine_rounds: int) -> dict:
+    """Per query set ``(n, seed)``: (cost on 96 cells, cost on 384 cells, planning time on 96
+    cells [s]) of each blocked query (cost inf: unsolved)."""
     from sharedtable.sim.planning.exact import ExactGridPlanner
 
-    coarse, fine = ExactGridPlanner(grid=96), ExactGridPlanner(grid=384)
-    return [(coarse.plan(s, g, c).cost, fine.plan(s, g, c).cost) for s, g, c in blocked_queries(n)]
+    kw = {"refine_rounds": refine_rounds} if refine_rounds else {}
+    coarse, fine = ExactGridPlanner(grid=96, **kw), ExactGridPlanner(grid=384)
+    out = {}
+    for n, seed in sets:
+        rows = []
+        for s, g, c in blocked_queries(n, seed):
+            _clear_planning_caches()
+            t0 = time.perf_counter()
+            cost = coarse.plan(s, g, c).cost
+            dt = time.perf_counter() - t0
+            rows.append((cost, fine.plan(s, g, c).cost, dt))
+        out[f"{n} seeded at {seed}"] = rows
+    return out
 
 
 def child(spec: dict) -> dict:
@@ -162,7 +175,9 @@ def child(spec: dict) -> dict:
         if spec.get("blocked"):
             out["blocked"] = replay(blocked_queries(spec["blocked"]), spec["planners"])
     if spec.get("costs"):
-        out["costs"] = path_costs(spec["costs"])
+        out["costs"] = {
+            f"refine_rounds={r}": path_costs(spec["costs"], r) for r in spec["refine_rounds"]
+        }
     return out
 
 
@@ -239,16 +254,18 @@ def report(runs: dict[str, list[dict]]) -> None:
         a, b = (first[n]["episodes"] for n in names)
         same = all([e[2] for e in a[c]] == [e[2] for e in b[c]] for c in a)
         print(f"   episode metrics identical in both trees: {same}")
+    print("\n3. Exact planner path cost / the same planner on 384 cells, blocked queries solved")
     for n in names:
-        if "costs" in first[n]:
-            c = np.array(first[n]["costs"])
-            ok = np.isfinite(c).all(axis=1)
-            ratio = c[ok, 0] / c[ok, 1]
-            print(
-                f"\n3. [{n}] exact path cost / 384-cell grid on {int(ok.sum())} solved blocked "
-                f"queries: median {np.median(ratio):.4f}, "
-                f"max {ratio.max():.4f}"
-            )
+        for variant, sets in first[n].get("costs", {}).items():
+            for label, rows in sets.items():
+                c = np.array(rows)
+                ok = np.isfinite(c[:, :2]).all(axis=1)
+                ratio = c[ok, 0] / c[ok, 1]
+                print(
+                    f"   {n:8s} {variant:16s} {label:16s} {int(ok.sum()):3d} solved: median "
+                    f"{np.median(ratio):.4f}, max {ratio.max():.4f}; planning median "
+                    f"{1e3 * np.median(c[ok, 2]):.1f} ms (cold caches)"
+                )
 
 
 def profile(n: int) -> None:
@@ -297,7 +314,10 @@ def main() -> None:
         for name, src in trees.items():
             spec = {"episodes": args.episodes, "seeds": args.seeds, "planners": ["exact"]}
             if k == 0:
-                spec |= {"planners": list(PLANNERS), "blocked": args.blocked, "costs": args.blocked}
+                costs = [(args.blocked, 11), (60, 47)]
+                refine = [0, 2] if name == "this" else [0]
+                spec |= {"planners": list(PLANNERS), "blocked": args.blocked}
+                spec |= {"costs": costs, "refine_rounds": refine}
             runs[name].append(run_child(src, spec))
     report(runs)
 

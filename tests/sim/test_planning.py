@@ -109,3 +109,30 @@ def test_safe_stepping_segment_check_agrees_with_fine_sampling(layouts):
             assert slack.min() >= -lip * step
         agree += fast == bool(np.all(slack >= 0))
     assert agree >= 140
+
+
+def test_corner_cutting_shortens_and_stays_clear(layouts):
+    """The opt-in refinement never lengthens a path, keeps its ends, and its cuts are clear
+    everywhere (checked 20x finer than the planner's resolution)."""
+    from sharedtable.sim.planning.exact import ExactGridPlanner
+
+    plain, refined = ExactGridPlanner(), ExactGridPlanner(refine_rounds=2)
+    cut = 0
+    for s, g, chk in queries(layouts["hard"], 12, seed=23):
+        a, b = plain.plan(s, g, chk), refined.plan(s, g, chk)
+        assert a.status == b.status
+        if not a.ok:
+            continue
+        assert b.cost <= a.cost + 1e-12
+        assert np.array_equal(b.path[0], s) and np.array_equal(b.path[-1], g)
+        new = [p for p in b.path if not any(np.array_equal(p, q) for q in a.path)]
+        if new:  # every cut segment (between new vertices) is clear at 1 mrad
+            cut += 1
+            on_cut = [
+                np.stack([p, q])
+                for p, q in zip(b.path[:-1], b.path[1:], strict=True)
+                if not any(np.array_equal(p, v) for v in a.path)
+                or not any(np.array_equal(q, v) for v in a.path)
+            ]
+            assert all(np.all(chk.valid_many(densify(seg, 0.001))) for seg in on_cut)
+    assert cut >= 2

@@ -59,6 +59,10 @@ class ArmObstacleChecker:
             return self
         return ArmObstacleChecker(self.arm, self.other, self.q_other, max(0.0, c - 1e-3))
 
+    def tightened(self, delta: float) -> ArmObstacleChecker:
+        """The same constraint with the margin grown by ``delta`` [m]."""
+        return ArmObstacleChecker(self.arm, self.other, self.q_other, self.margin + delta)
+
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """Clearance [m] for configurations (..., 2) (vectorised)."""
         return capsule_clearance(self.arm, q, self.other, self.q_other)
@@ -119,6 +123,9 @@ class AllOf:
 
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
         return AllOf([c.relaxed_for(q_start) for c in self.checkers])
+
+    def tightened(self, delta: float) -> AllOf:
+        return AllOf([c.tightened(delta) for c in self.checkers])
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         return self.checkers[0].clearance(q)

@@ -36,20 +36,30 @@ class ExactGridPlanner:
         grid: cells per joint.
         step: [rad] dense collision-check resolution along path segments.
         relax_passes: vertex-relaxation sweeps after shortcutting.
+        refine_rounds: corner-cutting rounds after relaxation (:meth:`_cut_corners`; 0, the
+            default, keeps the paths the simulator's recorded results were made with).
     """
 
     name = "exact"
 
-    def __init__(self, grid: int = 96, step: float = 0.02, relax_passes: int = 12) -> None:
+    # Corner-cutting fractions, largest first, and the finer resolution of its checks.
+    CUTS = (0.5, 0.35, 0.25, 0.18, 0.125, 0.09, 0.0625, 0.03)
+    CUT_STEP_FRACTION = 0.25
+
+    def __init__(
+        self, grid: int = 96, step: float = 0.02, relax_passes: int = 12, refine_rounds: int = 0
+    ) -> None:
         self.grid = grid
         self.step = step
         self.relax_passes = relax_passes
+        self.refine_rounds = refine_rounds
 
     def plan(self, start, goal, checker: ArmObstacleChecker, rng=None) -> PlanResult:
         t0 = time.perf_counter()
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
-        key = (self.grid, self.step, self.relax_passes, start.tobytes(), goal.tobytes())
+        params = (self.grid, self.step, self.relax_passes, self.refine_rounds)
+        key = (*params, start.tobytes(), goal.tobytes())
         res = _RESULTS.get(key + (checker.key,), lambda: self._plan(start, goal, checker))
         path = res.path.copy() if res.path is not None else None
         return PlanResult(path, res.status, time.perf_counter() - t0)
@@ -65,7 +75,10 @@ class ExactGridPlanner:
         path = self._shortcut(path, checker)
         if path is None:
             return PlanResult(None, "no-path")
-        return PlanResult(self._relax(path, checker), "solved")
+        path = self._relax(path, checker)
+        if self.refine_rounds:
+            path = self._cut_corners(path, checker)
+        return PlanResult(path, "solved")
 
     # ----------------------------------------------------------------- steps
     def _grid_path(self, start, goal, checker) -> np.ndarray | None:
@@ -133,14 +146,17 @@ class ExactGridPlanner:
         ok = [k for k in cand if checker.segment_valid(q, nodes[k], self.step)]
         return np.array(ok, dtype=int)
 
-    def _segments_valid(self, a: np.ndarray, bs: np.ndarray, checker) -> np.ndarray:
+    def _segments_valid(
+        self, a: np.ndarray, bs: np.ndarray, checker, step: float | None = None
+    ) -> np.ndarray:
         """Validity of the segments a -> bs[k] (``a`` (2,) or one start per segment (k, 2)),
-        for many k at once, checked every ``step`` [rad] (max-norm) after the start."""
+        for many k at once, checked every ``step`` [rad] (max-norm; default the planner's)
+        after the start."""
         if not len(bs):
             return np.ones(0, dtype=bool)
         a = np.broadcast_to(a, bs.shape)
         span = np.max(np.abs(bs - a), axis=1)
-        counts = np.maximum(1, np.ceil(span / self.step).astype(int))
+        counts = np.maximum(1, np.ceil(span / (step or self.step)).astype(int))
         owner = np.repeat(np.arange(len(bs)), counts)
         frac = (np.concatenate([np.arange(1, c + 1) / c for c in counts]))[:, None]
         pts = a[owner] + (bs[owner] - a[owner]) * frac
@@ -187,4 +203,44 @@ class ExactGridPlanner:
                 path = path[keep]
             if not moved:
                 break
+        return path
+
+    def _cut_corners(self, path: np.ndarray, checker) -> np.ndarray:
+        """Shorten the path by cutting its corners where the cut stays clear.
+
+        Each round replaces every interior vertex ``p`` (neighbours ``a``, ``b``) by the two
+        points ``p + f (a - p)`` and ``p + f (b - p)`` for the largest fraction ``f`` in
+        :attr:`CUTS` whose cut segment is valid; a cut can only shorten the path (triangle
+        inequality), and rounds of cuts approach the curved boundary of the obstacle that a
+        grid path only touches at its vertices. Cuts are checked densely at a quarter of
+        ``step`` against the margin grown by the largest clearance change between two samples
+        (``(l1 + 2 l2) h / 2`` for a joint step ``h``), so a cut is clear everywhere, not
+        only at its samples.
+        """
+        arm = checker.arm
+        h = self.step * self.CUT_STEP_FRACTION
+        strict = checker.tightened(0.5 * (arm.link1 + 2.0 * arm.link2) * h)
+        for _ in range(self.refine_rounds):
+            inner = np.arange(1, len(path) - 1)
+            if not inner.size:
+                break
+            cut_a, cut_b = path[inner].copy(), path[inner].copy()
+            done = np.zeros(inner.size, dtype=bool)
+            for f in self.CUTS:
+                todo = np.flatnonzero(~done)
+                if not todo.size:
+                    break
+                k = inner[todo]
+                a = path[k] + f * (path[k - 1] - path[k])
+                b = path[k] + f * (path[k + 1] - path[k])
+                ok = self._segments_valid(a, b, strict, step=h)
+                cut_a[todo[ok]], cut_b[todo[ok]] = a[ok], b[ok]
+                done[todo[ok]] = True
+            if not done.any():
+                break
+            pieces = [path[:1]]
+            for i in range(inner.size):
+                pieces.append(np.stack([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
+            pieces.append(path[-1:])
+            path = np.concatenate(pieces)
         return path
