@@ -192,33 +192,34 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndar
     return np.sqrt(np.sum(diff * diff, -1))
 
 
-def segments_to_segment_distance(
-    p0: np.ndarray, d1: np.ndarray, a: np.ndarray, q0: np.ndarray, d2: np.ndarray, e: float
+def segment_distance_pre(
+    p0: np.ndarray, d1: np.ndarray, a: np.ndarray, q0: np.ndarray, d2: np.ndarray, e: np.ndarray
 ) -> np.ndarray:
-    """Distances [m] from many segments to one, both of positive length: the planner's kernel.
+    """Distance [m] between segments of positive length, given coordinate-first with their
+    squared lengths: the planner's kernel, whose segments are known once per grid or obstacle.
 
-    The segments are ``p0 + s d1`` (``p0``, ``d1`` (k, 2) [m], ``a = |d1|^2`` (k,) [m^2],
-    precomputed once per grid) and the other is ``q0 + t d2`` (``q0``, ``d2`` (2,) [m],
-    ``e = |d2|^2`` [m^2]). Same arithmetic, operation for operation, as
+    The segments are ``p0 + s d1`` and ``q0 + t d2``: ``p0``, ``d1``, ``q0``, ``d2`` are
+    (2, ...) [m] (x then y, so each coordinate is a contiguous array), ``a = |d1|^2`` and
+    ``e = |d2|^2`` are (...) [m^2], all broadcast. Same arithmetic, operation for operation, as
     :func:`segment_distance` on non-degenerate segments, so the results are bit-identical
-    (tested); it only skips the degenerate branches and the length-2 axis reductions.
+    (tested); it only skips the degenerate branches and the axis reductions.
     """
-    if not (e > 1e-15 and np.all(a > 1e-15)):
-        raise ValueError("segments_to_segment_distance needs segments of positive length")
-    d1x, d1y = d1[:, 0], d1[:, 1]
-    rx = p0[:, 0] - q0[0]
-    ry = p0[:, 1] - q0[1]
-    f = d2[0] * rx + d2[1] * ry
+    if not (np.all(a > 1e-15) and np.all(e > 1e-15)):
+        raise ValueError("segment_distance_pre needs segments of positive length")
+    (px, py), (d1x, d1y), (qx, qy), (d2x, d2y) = p0, d1, q0, d2
+    rx = px - qx
+    ry = py - qy
+    f = d2x * rx + d2y * ry
     c = d1x * rx + d1y * ry
-    b = d1x * d2[0] + d1y * d2[1]
+    b = d1x * d2x + d1y * d2y
     denom = a * e - b * b
     pos = denom > 1e-15
     s = np.where(pos, np.clip((b * f - c * e) / np.where(pos, denom, 1.0), 0, 1), 0.0)
     t = (b * s + f) / e
     s = np.where(t < 0, np.clip(-c / a, 0, 1), np.where(t > 1, np.clip((b - c) / a, 0, 1), s))
     t = np.clip(t, 0, 1)
-    dx = (p0[:, 0] + d1x * s) - (q0[0] + d2[0] * t)
-    dy = (p0[:, 1] + d1y * s) - (q0[1] + d2[1] * t)
+    dx = (px + d1x * s) - (qx + d2x * t)
+    dy = (py + d1y * s) - (qy + d2y * t)
     return np.sqrt(dx * dx + dy * dy)
 
 

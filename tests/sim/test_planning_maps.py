@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sharedtable.board import Cell, Owner
-from sharedtable.geometry import segment_distance, segments_to_segment_distance
+from sharedtable.geometry import capsule_clearance, segment_distance, segment_distance_pre
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
@@ -29,6 +29,19 @@ def random_q(arm, rng) -> np.ndarray:
     return lim[:, 0] + rng.random(2) * (lim[:, 1] - lim[:, 0])
 
 
+def reference_free(checker, nodes: np.ndarray) -> np.ndarray:
+    """The collision map as first written: every link against every obstacle link by the
+    general :func:`segment_distance`, minus both radii, against the margin (AND over AllOf)."""
+    members = getattr(checker, "checkers", [checker])
+    free = np.ones(len(nodes), dtype=bool)
+    for c in members:
+        starts, ends = c.arm.segments(nodes)
+        obs_s, obs_e = c.other.segments(c.q_other)
+        d = segment_distance(starts[:, :, None, :], ends[:, :, None, :], obs_s, obs_e)
+        free &= d.reshape(len(nodes), 4).min(1) - (c.arm.radius + c.other.radius) >= c.margin
+    return free
+
+
 def reference_grid_path(planner, start, goal, checker):
     """The exact planner's grid search as first written: the map from the checker's own
     vectorised validity, every edge and link in one COO matrix, no cache, no component test."""
@@ -37,7 +50,7 @@ def reference_grid_path(planner, start, goal, checker):
 
     grid = config_grid(tuple(map(tuple, checker.arm.limits)), planner.grid)
     nodes, ei, ej, ew, via = grid.nodes, grid.ei, grid.ej, grid.ew, grid.via
-    free = checker.valid_many(nodes)
+    free = reference_free(checker, nodes)
     keep = free[ei] & free[ej] & free[via[:, 0]] & free[via[:, 1]]
     n_all = len(nodes)
     s_id, g_id = n_all, n_all + 1
@@ -77,35 +90,48 @@ def reference_grid_path(planner, start, goal, checker):
 
 @settings(max_examples=300)
 @given(st.lists(st.floats(-1.0, 1.0), min_size=8, max_size=8))
-def test_many_to_one_kernel_is_bit_identical_to_segment_distance(v):
+def test_precomputed_kernel_is_bit_identical_to_segment_distance(v):
     p0, p1, q0, q1 = (np.array(v[k : k + 2]) for k in range(0, 8, 2))
     d1, d2 = p1 - p0, q1 - q0
-    a, e = np.sum(d1 * d1), float(np.sum(d2 * d2))
+    a, e = np.sum(d1 * d1), np.sum(d2 * d2)
     if a <= 1e-15 or e <= 1e-15:
         return
-    fast = segments_to_segment_distance(p0[None], d1[None], a[None], q0, d2, e)
-    assert fast[0] == segment_distance(p0, p1, q0, q1)
+    assert segment_distance_pre(p0, d1, a, q0, d2, e) == segment_distance(p0, p1, q0, q1)
 
 
-def test_many_to_one_kernel_batches_like_segment_distance():
+def test_precomputed_kernel_broadcasts_like_segment_distance():
     rng = np.random.default_rng(3)
-    p0, p1 = rng.uniform(-1, 1, (2, 5000, 2))
-    q0, q1 = rng.uniform(-1, 1, (2, 2))
+    p0, p1 = rng.uniform(-1, 1, (2, 2500, 2, 1, 2))  # many segment pairs against ...
+    q0, q1 = rng.uniform(-1, 1, (2, 3, 2))  # ... three others
     d1, d2 = p1 - p0, q1 - q0
-    fast = segments_to_segment_distance(p0, d1, np.sum(d1 * d1, -1), q0, d2, float(np.sum(d2 * d2)))
+    a, e = np.sum(d1 * d1, -1), np.sum(d2 * d2, -1)
+    first = [np.moveaxis(v, -1, 0) for v in (p0, d1, q0, d2)]  # coordinate first
+    fast = segment_distance_pre(first[0], first[1], a, first[2], first[3], e)
+    assert fast.shape == (2500, 2, 3)
     assert np.array_equal(fast, segment_distance(p0, p1, q0, q1))
 
 
-def test_many_to_one_kernel_rejects_degenerate_segments():
-    z = np.zeros((1, 2))
+def test_checker_clearance_is_capsule_clearance(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        qh = random_q(human, rng)
+        chk = ArmObstacleChecker(robot, human, qh, 0.02)
+        q = np.stack([random_q(robot, rng) for _ in range(30)]).reshape(5, 6, 2)
+        assert np.array_equal(chk.clearance(q), capsule_clearance(robot, q, human, qh))
+        assert chk.clearance(q[0, 0]) == capsule_clearance(robot, q[0, 0], human, qh)
+
+
+def test_precomputed_kernel_rejects_degenerate_segments():
+    z = np.zeros((2, 1))
     with pytest.raises(ValueError, match="positive length"):
-        segments_to_segment_distance(z, z, np.zeros(1), np.zeros(2), np.ones(2), 2.0)
+        segment_distance_pre(z, z, np.zeros(1), np.zeros(2), np.ones(2), np.float64(2.0))
 
 
 @pytest.mark.parametrize("owner", list(Owner))
 def test_cached_maps_equal_the_checkers_own_validity(arms, owner):
     """On seeded random obstacle poses (and margins), the cached map of the grid nodes is
-    bit-for-bit the checker's vectorised validity, cold and warm."""
+    bit-for-bit the map as first computed, cold and warm."""
     g, robot, human = arms
     arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
     rng = np.random.default_rng(4)
@@ -115,7 +141,7 @@ def test_cached_maps_equal_the_checkers_own_validity(arms, owner):
         clear_caches()
         cold = grid_map(chk.key, N).free
         warm = grid_map(chk.key, N).free
-        assert np.array_equal(cold, chk.valid_many(nodes))
+        assert np.array_equal(cold, reference_free(chk, nodes))
         assert np.array_equal(warm, cold)
     assert cache_stats()["grid maps"] == (1, 1)
 
@@ -128,9 +154,9 @@ def test_all_of_map_is_the_and_of_its_members(arms):
     for _ in range(5):
         chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.02)
         both = AllOf([chk, rest])
-        expected = chk.valid_many(nodes) & rest.valid_many(nodes)
+        expected = reference_free(chk, nodes) & reference_free(rest, nodes)
         assert np.array_equal(grid_map(both.key, N).free, expected)
-        assert np.array_equal(both.valid_many(nodes), expected)
+        assert np.array_equal(reference_free(both, nodes), expected)
 
 
 def test_free_graph_is_the_canonical_csr_of_its_edges(arms):
@@ -242,3 +268,50 @@ def test_lru_cache_is_bounded_and_recent_first():
     assert calls == [1, 2, 3, 2] and len(cache) == 2
     cache.clear()
     assert len(cache) == 0 and (cache.hits, cache.misses) == (0, 0)
+
+
+def reference_relax(planner, path, checker):
+    """Vertex relaxation as first written: one dense check per candidate and per drop test."""
+    from sharedtable.sim.planning import densify
+
+    path = path.copy()
+    for _ in range(planner.relax_passes):
+        moved = False
+        for k in range(1, len(path) - 1):
+            mid = 0.5 * (path[k - 1] + path[k + 1])
+            for alpha in (1.0, 0.5, 0.25, 0.125):
+                cand = path[k] + alpha * (mid - path[k])
+                if np.allclose(cand, path[k]):
+                    break
+                pts = densify(np.stack([path[k - 1], cand, path[k + 1]]), planner.step)
+                if np.all(checker.valid_many(pts)):
+                    path[k] = cand
+                    moved = True
+                    break
+        if len(path) > 2:
+            keep = [0]
+            for k in range(1, len(path) - 1):
+                if not planner._segments_valid(path[keep[-1]], path[k + 1 : k + 2], checker)[0]:
+                    keep.append(k)
+            keep.append(len(path) - 1)
+            path = path[keep]
+        if not moved:
+            break
+    return path
+
+
+def test_relaxation_equals_the_plain_relaxation(layouts):
+    """On the grid paths of seeded blocked queries (before and after shortcutting), the batched
+    relaxation gives exactly the path of the one-check-at-a-time relaxation."""
+    from test_planning import queries
+
+    planner = ExactGridPlanner(grid=N)
+    compared = 0
+    for s, g, chk in queries(layouts["hard"], 30, seed=23):
+        grid_path = planner._grid_path(s, g, chk)
+        if grid_path is None:
+            continue
+        for path in (grid_path, planner._shortcut(grid_path, chk)):
+            assert np.array_equal(planner._relax(path, chk), reference_relax(planner, path, chk))
+            compared += 1
+    assert compared >= 10

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, capsule_clearance, segment_distance_xy
+from sharedtable.geometry import ArmGeometry, segment_distance_pre, segment_distance_xy
 from sharedtable.sim.planning.maps import Constraint
 
 # [m] bound on the difference between the scalar and the vectorised clearance (both exact to
@@ -31,8 +31,11 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
-        base, elbow, hand = (tuple(p) for p in other.fk(self.q_other).tolist())
+        pts = other.fk(self.q_other)
+        base, elbow, hand = (tuple(p) for p in pts.tolist())
         self._obs_py = [(base, elbow), (elbow, hand)]  # the obstacle's links, plain floats
+        d2 = pts[1:] - pts[:2]  # the obstacle's links: start, direction (coordinate first)
+        self._obs_np = (pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1))
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
@@ -64,8 +67,17 @@ class ArmObstacleChecker:
         return ArmObstacleChecker(self.arm, self.other, self.q_other, self.margin + delta)
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
-        """Clearance [m] for configurations (..., 2) (vectorised)."""
-        return capsule_clearance(self.arm, q, self.other, self.q_other)
+        """Clearance [m] for configurations (..., 2) (vectorised): exactly
+        :func:`~sharedtable.geometry.capsule_clearance` against the obstacle (tested), by the
+        many-to-one segment kernel with the obstacle's links precomputed."""
+        q = np.asarray(q, dtype=float)
+        starts, ends = self.arm.segments(q.reshape(-1, 2))  # (k, 2 links, 2)
+        d1 = ends - starts
+        a = np.sum(d1 * d1, -1)[:, :, None]
+        p0, d1 = (np.moveaxis(v, -1, 0)[..., None] for v in (starts, d1))  # (2, k, 2, 1)
+        q0, d2, e = self._obs_np  # (2, 2 links), (2, 2 links), (2 links,)
+        dist = segment_distance_pre(p0, d1, a, q0, d2, e).reshape(-1, 4).min(1)
+        return (dist - self.arm.radius - self.other.radius).reshape(q.shape[:-1])
 
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of

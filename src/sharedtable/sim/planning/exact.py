@@ -23,7 +23,7 @@ import numpy as np
 
 from sharedtable.sim.planning import PlanResult
 from sharedtable.sim.planning.cache import LruCache
-from sharedtable.sim.planning.collision import ArmObstacleChecker, densify
+from sharedtable.sim.planning.collision import ArmObstacleChecker
 from sharedtable.sim.planning.maps import GridMap, grid_map
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
@@ -158,12 +158,12 @@ class ExactGridPlanner:
         span = np.max(np.abs(bs - a), axis=1)
         counts = np.maximum(1, np.ceil(span / (step or self.step)).astype(int))
         owner = np.repeat(np.arange(len(bs)), counts)
-        frac = (np.concatenate([np.arange(1, c + 1) / c for c in counts]))[:, None]
+        first = np.repeat(np.cumsum(counts) - counts, counts)  # each sample's segment start
+        frac = ((np.arange(len(owner)) - first + 1) / counts[owner])[:, None]  # k / count
         pts = a[owner] + (bs[owner] - a[owner]) * frac
-        ok_pts = checker.valid_many(pts)
-        bad = np.zeros(len(bs), dtype=bool)
-        np.logical_or.at(bad, owner, ~ok_pts)
-        return ~bad
+        ok = np.ones(len(bs), dtype=bool)
+        ok[owner[~checker.valid_many(pts)]] = False
+        return ok
 
     def _shortcut(self, path: np.ndarray, checker) -> np.ndarray | None:
         out = [path[0]]
@@ -179,31 +179,60 @@ class ExactGridPlanner:
         return np.array(out)
 
     def _relax(self, path: np.ndarray, checker) -> np.ndarray:
+        """Pull each vertex towards its neighbours' midpoint (by 1, 1/2, 1/4 or 1/8 of the way:
+        the first whose two segments are valid), then drop vertices whose neighbours see each
+        other; repeat while something moves. The candidates of one vertex, and the drop tests
+        of consecutive kept vertices, are checked in one vectorised call each."""
         path = path.copy()
         for _ in range(self.relax_passes):
             moved = False
             for k in range(1, len(path) - 1):
-                mid = 0.5 * (path[k - 1] + path[k + 1])
-                for alpha in (1.0, 0.5, 0.25, 0.125):
-                    cand = path[k] + alpha * (mid - path[k])
-                    if np.allclose(cand, path[k]):
-                        break
-                    pts = densify(np.stack([path[k - 1], cand, path[k + 1]]), self.step)
-                    if np.all(checker.valid_many(pts)):
-                        path[k] = cand
-                        moved = True
-                        break
-            # drop vertices that became collinear or redundant
+                cand = self._pull_candidates(path[k], 0.5 * (path[k - 1] + path[k + 1]))
+                if not len(cand):
+                    continue
+                m = len(cand)
+                prev, nxt = np.repeat(path[k - 1 : k], m, 0), np.repeat(path[k + 1 : k + 2], m, 0)
+                ok = self._segments_valid(
+                    np.concatenate([prev, cand, path[k - 1 : k]]),
+                    np.concatenate([cand, nxt, path[k - 1 : k]]),  # last: path[k - 1] itself
+                    checker,
+                )
+                ok = ok[:m] & ok[m : 2 * m] & ok[-1]
+                if ok.any():
+                    path[k] = cand[int(np.argmax(ok))]
+                    moved = True
             if len(path) > 2:
-                keep = [0]
-                for k in range(1, len(path) - 1):
-                    if not self._segments_valid(path[keep[-1]], path[k + 1 : k + 2], checker)[0]:
-                        keep.append(k)
-                keep.append(len(path) - 1)
-                path = path[keep]
+                path = path[self._needed(path, checker)]
             if not moved:
                 break
         return path
+
+    @staticmethod
+    def _pull_candidates(p: np.ndarray, mid: np.ndarray) -> np.ndarray:
+        """``p + alpha (mid - p)`` for alpha = 1, 1/2, 1/4, 1/8, up to the first that is
+        ``numpy.allclose`` to ``p`` (excluded)."""
+        out = []
+        for alpha in (1.0, 0.5, 0.25, 0.125):
+            cand = p + alpha * (mid - p)
+            if np.all(np.abs(cand - p) <= 1e-8 + 1e-5 * np.abs(p)):  # numpy.allclose
+                break
+            out.append(cand)
+        return np.array(out)
+
+    def _needed(self, path: np.ndarray, checker) -> list[int]:
+        """Indices of the vertices to keep: greedily, a vertex goes when the last kept one
+        sees the next one. Tests of consecutive vertices (the usual case) run in one batch."""
+        seen = self._segments_valid(path[:-2], path[2:], checker)  # k - 1 sees k + 1
+        keep = [0]
+        for k in range(1, len(path) - 1):
+            if keep[-1] == k - 1:
+                visible = seen[k - 1]
+            else:
+                visible = self._segments_valid(path[keep[-1]], path[k + 1 : k + 2], checker)[0]
+            if not visible:
+                keep.append(k)
+        keep.append(len(path) - 1)
+        return keep
 
     def _cut_corners(self, path: np.ndarray, checker) -> np.ndarray:
         """Shorten the path by cutting its corners where the cut stays clear.

@@ -116,8 +116,10 @@ class GridLinks:
     """An arm's link segments at every grid node, split by what they depend on.
 
     Link 1 depends on ``q1`` only, so it is kept once per grid row (``n`` segments, repeated
-    over the ``n`` values of ``q2``); link 2 at every node (``n*n`` segments). Each segment is
-    its start ``p0`` (k, 2) [m], direction ``d`` (k, 2) [m] and squared length ``a`` (k,) [m^2].
+    over the ``n`` values of ``q2``); link 2 at every node (``n*n`` segments). Each is given as
+    :func:`~sharedtable.geometry.segment_distance_pre` takes it: start ``p0`` (2, k) [m],
+    direction ``d`` (2, k) [m] (coordinate first, contiguous) and squared length ``a`` (k,)
+    [m^2].
     """
 
     n: int
@@ -132,8 +134,8 @@ def grid_links(arm: ArmGeometry, n: int) -> GridLinks:
     starts, ends = arm.segments(nodes)  # (n*n, 2 links, 2)
     d = ends - starts
     a = np.sum(d * d, -1)
-    link1 = (starts[::n, 0], d[::n, 0], a[::n, 0])
-    link2 = (starts[:, 1], d[:, 1], a[:, 1])
+    link1 = tuple(np.ascontiguousarray(v[::n, 0].T) for v in (starts, d, a))
+    link2 = tuple(np.ascontiguousarray(v[:, 1].T) for v in (starts, d, a))
     for arr in (*link1, *link2):
         arr.flags.writeable = False
     return GridLinks(n, link1, link2)

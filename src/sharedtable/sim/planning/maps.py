@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, segments_to_segment_distance
+from sharedtable.geometry import ArmGeometry, segment_distance_pre
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.grid import ConfigGrid, config_grid, grid_links
 
@@ -35,13 +35,11 @@ def _compute_node_distances(
     links = grid_links(arm, n)
     seg_s, seg_e = other.segments(np.asarray(q_other, dtype=float))
     out = None
-    for k in range(2):
-        q0 = seg_s[k]
-        d2 = seg_e[k] - q0
-        e = float(np.sum(d2 * d2))
-        d_link1 = segments_to_segment_distance(*links.link1, q0, d2, e)
-        d_link2 = segments_to_segment_distance(*links.link2, q0, d2, e)
-        d = np.minimum(np.repeat(d_link1, n), d_link2)
+    for q0, q1 in zip(seg_s, seg_e, strict=True):  # the obstacle's two links
+        d2 = q1 - q0
+        e = np.sum(d2 * d2)
+        per_row = segment_distance_pre(*links.link1, q0, d2, e)
+        d = np.minimum(np.repeat(per_row, n), segment_distance_pre(*links.link2, q0, d2, e))
         out = d if out is None else np.minimum(out, d)
     out.flags.writeable = False
     return out
