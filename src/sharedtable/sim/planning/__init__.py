@@ -7,6 +7,9 @@ stands, inflated by the planning margin (:class:`ArmObstacleChecker`). Backends:
   with Dijkstra, then shortcutting and vertex relaxation); deterministic.
 * ``ompl-rrtstar``: OMPL's RRT* (the paper's planner) with an iteration budget.
 * ``ompl-rrtconnect``: OMPL's RRTConnect followed by OMPL's path simplification.
+
+The exact planner's collision maps and answers are cached per process (:mod:`.cache`,
+:mod:`.maps`); :func:`clear_caches` empties them (results never depend on them).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from sharedtable.errors import SharedTableError
+from sharedtable.sim.planning.cache import clear_caches
 from sharedtable.sim.planning.collision import ArmObstacleChecker, densify, path_cost
 
 
@@ -68,4 +72,12 @@ def make_planner(name: str, config) -> Planner:
     raise SharedTableError(f"unknown planner {name!r}; choose from {', '.join(PLANNERS)}")
 
 
-__all__ = ["PLANNERS", "ArmObstacleChecker", "PlanResult", "Planner", "densify", "make_planner"]
+__all__ = [
+    "PLANNERS",
+    "ArmObstacleChecker",
+    "PlanResult",
+    "Planner",
+    "clear_caches",
+    "densify",
+    "make_planner",
+]

@@ -25,8 +25,8 @@ from sharedtable.sim.planning.grid import ConfigGrid, config_grid, grid_links
 
 Constraint = tuple[ArmGeometry, ArmGeometry, tuple[float, float], float]
 
-_DISTANCES: LruCache[np.ndarray] = LruCache("node distances", 256)
-_MAPS: LruCache[GridMap] = LruCache("grid maps", 64)
+_DISTANCES: LruCache[np.ndarray] = LruCache("node distances", 128)  # 74 kB each
+_MAPS: LruCache[GridMap] = LruCache("grid maps", 64)  # ~190 kB each
 
 
 def _compute_node_distances(
