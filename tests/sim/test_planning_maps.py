@@ -172,11 +172,25 @@ def test_free_graph_is_the_canonical_csr_of_its_edges(arms):
     assert np.array_equal(ref.data, grid.ew[gm.keep])
 
 
+def test_moves_pass_through_unit_steps():
+    """Each move's end is reached from its start by unit steps through its own passed-through
+    cells (why the free graph's components are those of the free cells, 4-connected)."""
+    from sharedtable.sim.planning.grid import MOVES
+
+    for (di, dj), via in MOVES.items():
+        cells, reached = {(0, 0), (di, dj), *via}, {(0, 0)}
+        for _ in range(len(cells)):
+            reached |= {
+                c for c in cells for r in reached if abs(c[0] - r[0]) + abs(c[1] - r[1]) == 1
+            }
+        assert (di, dj) in reached, (di, dj)
+
+
 def test_component_test_agrees_with_dijkstra(arms):
     """Two free nodes share a component exactly when Dijkstra on the free graph links them,
     on seeded random obstacle poses."""
     from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
+    from scipy.sparse.csgraph import connected_components, dijkstra
 
     g, robot, human = arms
     rng = np.random.default_rng(6)
@@ -193,6 +207,9 @@ def test_component_test_agrees_with_dijkstra(arms):
         for dst in rng.choice(free, 40):
             assert gm.connected(np.array([src]), np.array([dst])) == np.isfinite(dist[dst])
         split += not np.all(np.isfinite(dist[free]))
+        _, ref = connected_components(graph, directed=False)  # same partition of free nodes
+        pairs = {(int(a), int(b)) for a, b in zip(gm.labels[free], ref[free], strict=True)}
+        assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
     assert split  # some poses do split the free space
 
 

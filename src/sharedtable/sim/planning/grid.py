@@ -17,6 +17,8 @@ from sharedtable.geometry import ArmGeometry
 
 # 16-connected moves (unit, diagonal, knight), each with the cells it passes through: an edge
 # is used only when its end cells and those intermediate cells are free (no corner cutting).
+# Start, passed-through cells and end are always linked by unit steps (tested), so the free
+# graph's connected components are those of the free cells under 4-connectivity.
 MOVES = {
     (1, 0): [],
     (0, 1): [],

@@ -9,12 +9,13 @@ would (bit-identical, tested). Two caches make repeated queries cheap:
   margins of one pose share it): the human standing still through a dwell while the robot
   re-plans, and the human's rest pose, which never moves, are computed once;
 * :func:`grid_map` per set of constraints (a checker's ``key``; several are combined by AND):
-  the free nodes, the free edges, the CSR row pointers of the free graph and its connected
-  components, so a query with no path is rejected without a search.
+  the free nodes and the connected components of the free graph, so a query with no path is
+  rejected without a search, and (on first use) the free edges and the CSR row pointers.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,39 +71,47 @@ class GridMap:
     Attributes:
         grid: the grid.
         free: (n*n,) nodes clear of every constraint.
-        keep: (E,) grid edges between free nodes, passing only through free nodes.
-        indptr: (n*n + 1,) CSR row pointers of the kept edges.
-        labels: (n*n,) connected component of every node in the free graph.
+        labels: (n*n,) connected component of every free node in the free graph (0: not free).
+        keep: (E,) grid edges between free nodes, passing only through free nodes (computed
+            on first use: only a query that gets past the component test searches).
+        indptr: (n*n + 1,) CSR row pointers of the kept edges (on first use too).
     """
 
     grid: ConfigGrid
     free: np.ndarray
-    keep: np.ndarray
-    indptr: np.ndarray
     labels: np.ndarray
 
+    @functools.cached_property
+    def keep(self) -> np.ndarray:
+        keep = self.grid.edges_free(self.free)
+        keep.flags.writeable = False
+        return keep
+
+    @functools.cached_property
+    def indptr(self) -> np.ndarray:
+        indptr = self.grid.indptr(self.keep)
+        indptr.flags.writeable = False
+        return indptr
+
     def connected(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Does some node of ``a`` share a connected component with some node of ``b``?"""
+        """Does some free node of ``a`` share a connected component with some of ``b``?"""
         return bool(np.intersect1d(self.labels[a], self.labels[b]).size)
 
 
 def _compute_grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
+    from scipy.ndimage import label
 
     arm = key[0][0]
     grid = config_grid(tuple(map(tuple, arm.limits)), n)
     free = free_nodes(key[0], n)
     for constraint in key[1:]:
         free = free & free_nodes(constraint, n)
-    keep = grid.edges_free(free)
-    size = n * n
-    indptr = grid.indptr(keep)
-    graph = csr_matrix((grid.ew[keep], grid.ej[keep], indptr), shape=(size, size))
-    _, labels = connected_components(graph, directed=False)
-    for arr in (free, keep, indptr, labels):
+    # Every grid move passes through cells that link its ends by unit steps (grid.MOVES), so
+    # the free graph's components are the 4-connected components of the free cells.
+    labels = label(free.reshape(n, n), structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])[0].ravel()
+    for arr in (free, labels):
         arr.flags.writeable = False
-    return GridMap(grid, free, keep, indptr, labels)
+    return GridMap(grid, free, labels)
 
 
 def grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
