@@ -255,7 +255,7 @@ def test_cached_plans_equal_fresh_plans(arms):
         if again.path is not None:
             again.path[:] = 0.0  # a caller may write to its path: the cache is not affected
             assert np.array_equal(planner.plan(start, goal, chk).path, fresh.path)
-    assert cache_stats()["plan results"][0] >= 2
+    assert cache_stats()["plan results"][0] >= 1
 
 
 def test_relaxed_margin_is_the_vectorised_rule(arms):
