@@ -7,6 +7,7 @@ results by it (:mod:`sharedtable.sim.planning.maps`).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -31,11 +32,9 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
-        pts = other.fk(self.q_other)
-        base, elbow, hand = (tuple(p) for p in pts.tolist())
+        self._pts = other.fk(self.q_other)  # the obstacle's base, elbow, hand (3, 2) [m]
+        base, elbow, hand = (tuple(p) for p in self._pts.tolist())
         self._obs_py = [(base, elbow), (elbow, hand)]  # the obstacle's links, plain floats
-        d2 = pts[1:] - pts[:2]  # the obstacle's links: start, direction (coordinate first)
-        self._obs_np = (pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1))
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
@@ -45,6 +44,13 @@ class ArmObstacleChecker:
     def key(self) -> tuple[Constraint, ...]:
         """The constraints this checker enforces: ``((arm, other, q_other, margin),)``."""
         return (self._key,)
+
+    @functools.cached_property
+    def _obs_np(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The obstacle's links for :func:`segment_distance_pre`: starts, directions (both
+        (2 xy, 2 links) [m]) and squared lengths (2,) [m^2]."""
+        d2 = self._pts[1:] - self._pts[:2]
+        return self._pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1)
 
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
