@@ -236,19 +236,24 @@ def report(runs: dict[str, list[dict]]) -> None:
                 solved = sum(np.isfinite(r[1]) for r in rows)
                 cells += f"{qps(rows):16.1f}{solved:7d}/{nb}"
             print(f"{planner:16s}{cells}")
-    print("\n2. Episode wall time [ms], medians over seeds then rounds; ratio = episode / game")
+    print(
+        "\n2. Episode wall time [ms], median over seeds then rounds; ratio = episode / game and "
+        "speed-up = against / this, each the median of the rounds' own ratios"
+    )
     head = "".join(f"{n + ': sim':>14s}{'game':>8s}{'ratio':>7s}" for n in names)
     print(f"{'condition':24s}{head}" + ("   speed-up" if len(names) > 1 else ""))
-    sims = {}
     for cond in first[names[0]]["episodes"]:
         cells = ""
+        per_round = {}
         for n in names:
-            sim = med([med([e[0] for e in r["episodes"][cond]]) for r in runs[n]])
-            game = med([med([e[1] for e in r["episodes"][cond]]) for r in runs[n]])
-            sims[n] = sim
-            cells += f"{1e3 * sim:14.1f}{1e3 * game:8.2f}{sim / game:7.1f}"
+            sim = [med([e[0] for e in r["episodes"][cond]]) for r in runs[n]]
+            game = [med([e[1] for e in r["episodes"][cond]]) for r in runs[n]]
+            per_round[n] = sim
+            ratio = med([a / b for a, b in zip(sim, game, strict=True)])
+            cells += f"{1e3 * med(sim):14.1f}{1e3 * med(game):8.2f}{ratio:7.1f}"
         if len(names) > 1:
-            cells += f"{sims[names[1]] / sims[names[0]]:10.1f}x"
+            pairs = zip(per_round[names[1]], per_round[names[0]], strict=True)
+            cells += f"{med([a / b for a, b in pairs]):10.1f}x"
         print(f"{cond:24s}{cells}")
     if len(names) > 1:
         a, b = (first[n]["episodes"] for n in names)
