@@ -75,7 +75,7 @@ class ArmObstacleChecker:
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """Clearance [m] for configurations (..., 2) (vectorised): exactly
         :func:`~sharedtable.geometry.capsule_clearance` against the obstacle (tested), by the
-        many-to-one segment kernel with the obstacle's links precomputed."""
+        precomputed-segment kernel with the obstacle's links prepared once."""
         q = np.asarray(q, dtype=float)
         starts, ends = self.arm.segments(q.reshape(-1, 2))  # (k, 2 links, 2)
         d1 = ends - starts
