@@ -89,10 +89,12 @@ class ArmObstacleChecker:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of
         :meth:`clearance` (equal to round-off, about 1e-16 m)."""
         base, elbow, hand = self.arm.points(q0, q1)
+        (s0, e0), (s1, e1) = self._obs_py
         d = min(
-            segment_distance_xy(p, q, s, e)
-            for p, q in ((base, elbow), (elbow, hand))
-            for s, e in self._obs_py
+            segment_distance_xy(base, elbow, s0, e0),
+            segment_distance_xy(base, elbow, s1, e1),
+            segment_distance_xy(elbow, hand, s0, e0),
+            segment_distance_xy(elbow, hand, s1, e1),
         )
         return d - self._rr
 
