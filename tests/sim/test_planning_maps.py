@@ -159,6 +159,15 @@ def test_all_of_map_is_the_and_of_its_members(arms):
         assert np.array_equal(reference_free(both, nodes), expected)
 
 
+def test_free_edges_by_shifted_views_equal_indexing():
+    rng = np.random.default_rng(12)
+    grid = config_grid(((-1.0, 1.0), (0.0, 2.0)), 17)
+    for density in (0.3, 0.7, 0.95, 1.0):
+        free = rng.random(17 * 17) < density
+        expected = free[grid.ei] & free[grid.ej] & free[grid.via[:, 0]] & free[grid.via[:, 1]]
+        assert np.array_equal(grid.edges_free(free), expected)
+
+
 def test_free_graph_is_the_canonical_csr_of_its_edges(arms):
     from scipy.sparse import csr_matrix
 

@@ -45,6 +45,7 @@ class ConfigGrid:
         axes: the ``n`` values of each joint [rad] (``nodes[i * n + j] == (axes[0][i],
             axes[1][j])``).
         row_start: (n*n + 1,) where each source node's edges begin in ``ei``.
+        order: (E,) for each edge, its position in generation order (move by move, row-major).
     """
 
     n: int
@@ -56,6 +57,7 @@ class ConfigGrid:
     via: np.ndarray
     axes: tuple[np.ndarray, np.ndarray]
     row_start: np.ndarray
+    order: np.ndarray
 
     def edge_index(self, a: int, b: int) -> int:
         """Position of the edge between nodes ``a`` and ``b`` (either way round), else -1."""
@@ -73,8 +75,25 @@ class ConfigGrid:
         return (m0[:, None] & m1[None, :]).ravel()
 
     def edges_free(self, free: np.ndarray) -> np.ndarray:
-        """Mask (E,) of edges whose ends and passed-through nodes are all free."""
-        return free[self.ei] & free[self.ej] & free[self.via[:, 0]] & free[self.via[:, 1]]
+        """Mask (E,) of edges whose ends and passed-through nodes are all free.
+
+        Computed move by move on shifted views of the (n, n) free image, then put in the
+        edges' order (the same mask as indexing ``free`` at ``ei``, ``ej`` and ``via``, tested).
+        """
+        img = free.reshape(self.n, self.n)
+        parts = []
+        for (di, dj), mids in MOVES.items():
+            i0, j0 = max(0, -di), max(0, -dj)
+            ni, nj = self.n - abs(di), self.n - abs(dj)
+
+            def view(oi: int, oj: int, i0=i0, j0=j0, ni=ni, nj=nj) -> np.ndarray:
+                return img[i0 + oi : i0 + oi + ni, j0 + oj : j0 + oj + nj]
+
+            mask = view(0, 0) & view(di, dj)
+            for mi, mj in mids:
+                mask = mask & view(mi, mj)
+            parts.append(mask.ravel())
+        return np.concatenate(parts)[self.order]
 
     def indptr(self, keep: np.ndarray) -> np.ndarray:
         """CSR row pointers (n*n + 1,) of the kept edges (``keep`` (E,) bool)."""
@@ -107,10 +126,10 @@ def config_grid(limits: tuple[tuple[float, float], tuple[float, float]], n: int)
     order = np.lexsort((ej, ei))
     arrays = (nodes, ei[order], ej[order], np.concatenate(ww)[order], np.concatenate(via)[order])
     row_start = np.concatenate([[0], np.cumsum(np.bincount(arrays[1], minlength=n * n))])
-    for arr in (*arrays, a, b, row_start):
+    for arr in (*arrays, a, b, row_start, order):
         arr.flags.writeable = False
     cell = np.array([a[1] - a[0], b[1] - b[0]])
-    return ConfigGrid(n, arrays[0], cell, *arrays[1:], (a, b), row_start)
+    return ConfigGrid(n, arrays[0], cell, *arrays[1:], (a, b), row_start, order)
 
 
 @dataclass(frozen=True, eq=False)
