@@ -341,3 +341,20 @@ def test_relaxation_equals_the_plain_relaxation(layouts):
             assert np.array_equal(planner._relax(path, chk), reference_relax(planner, path, chk))
             compared += 1
     assert compared >= 10
+
+
+def test_coarse_first_dense_checks_give_the_same_answers(arms):
+    """Checking every 8th sample first (long batches) answers exactly as checking all."""
+    g, robot, human = arms
+    rng = np.random.default_rng(13)
+    coarse, full = ExactGridPlanner(), ExactGridPlanner()
+    full.COARSE_FIRST = 10**9
+    mixed = 0
+    for _ in range(20):
+        chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.02)
+        a = random_q(robot, rng)
+        bs = np.stack([random_q(robot, rng) for _ in range(25)])
+        got = coarse._segments_valid(a, bs, chk)
+        assert np.array_equal(got, full._segments_valid(a, bs, chk))
+        mixed += 0 < got.sum() < len(got)
+    assert mixed >= 5

@@ -45,6 +45,8 @@ class ExactGridPlanner:
     # Corner-cutting fractions, largest first, and the finer resolution of its checks.
     CUTS = (0.5, 0.35, 0.25, 0.18, 0.125, 0.09, 0.0625, 0.03)
     CUT_STEP_FRACTION = 0.25
+    # Dense checks of more samples than this test a subset first (same answer, less work).
+    COARSE_FIRST = 256
 
     def __init__(
         self, grid: int = 96, step: float = 0.02, relax_passes: int = 12, refine_rounds: int = 0
@@ -162,7 +164,14 @@ class ExactGridPlanner:
         frac = ((np.arange(len(owner)) - first + 1) / counts[owner])[:, None]  # k / count
         pts = a[owner] + (bs[owner] - a[owner]) * frac
         ok = np.ones(len(bs), dtype=bool)
-        ok[owner[~checker.valid_many(pts)]] = False
+        if len(pts) > self.COARSE_FIRST:  # every 8th sample first: most long segments fail
+            coarse = np.zeros(len(pts), dtype=bool)
+            coarse[::8] = True
+            ok[owner[coarse][~checker.valid_many(pts[coarse])]] = False
+            rest = ~coarse & ok[owner]
+            ok[owner[rest][~checker.valid_many(pts[rest])]] = False
+        else:
+            ok[owner[~checker.valid_many(pts)]] = False
         return ok
 
     def _shortcut(self, path: np.ndarray, checker) -> np.ndarray | None:
