@@ -111,6 +111,17 @@ def test_precomputed_kernel_broadcasts_like_segment_distance():
     assert np.array_equal(fast, segment_distance(p0, p1, q0, q1))
 
 
+def test_scalar_fk_gives_the_vectorised_fk_floats(arms):
+    """The checkers take the obstacle's points from the scalar FK and the grid maps from the
+    vectorised one: the same floats (numpy's cosines are the C library's here)."""
+    g, robot, human = arms
+    rng = np.random.default_rng(14)
+    for arm in (robot, human):
+        for _ in range(2000):
+            q = random_q(arm, rng)
+            assert arm.fk(q).tolist() == [list(p) for p in arm.points(*q)]
+
+
 def test_checker_clearance_is_capsule_clearance(arms):
     g, robot, human = arms
     rng = np.random.default_rng(2)

@@ -32,8 +32,9 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
-        self._pts = other.fk(self.q_other)  # the obstacle's base, elbow, hand (3, 2) [m]
-        base, elbow, hand = (tuple(p) for p in self._pts.tolist())
+        # The obstacle's base, elbow and hand [m] by the scalar FK (the same floats as
+        # ``other.fk``, whose cosines are the C library's: tested).
+        base, elbow, hand = other.points(float(self.q_other[0]), float(self.q_other[1]))
         self._obs_py = [(base, elbow), (elbow, hand)]  # the obstacle's links, plain floats
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
@@ -49,8 +50,9 @@ class ArmObstacleChecker:
     def _obs_np(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The obstacle's links for :func:`segment_distance_pre`: starts, directions (both
         (2 xy, 2 links) [m]) and squared lengths (2,) [m^2]."""
-        d2 = self._pts[1:] - self._pts[:2]
-        return self._pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1)
+        pts = self.other.fk(self.q_other)  # (3, 2): base, elbow, hand
+        d2 = pts[1:] - pts[:2]
+        return pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1)
 
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
