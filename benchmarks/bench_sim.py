@@ -53,31 +53,27 @@ def _clear_planning_caches() -> None:
 
 
 def record_queries(seeds: int) -> list:
-    """Every (start, goal, checker) the simulator asked its planner in seeded hard episodes."""
-    from sharedtable.conflicts import ConflictModel
+    """Every (start, goal, checker) the simulator asked its planner in seeded hard episodes
+    (recorded at the planner class, whatever drives the world)."""
     from sharedtable.layout import load_layout
-    from sharedtable.policies import make_human_policy, make_robot_policy
-    from sharedtable.sim.config import SimConfig
-    from sharedtable.sim.world import World
+    from sharedtable.sim.planning.exact import ExactGridPlanner
+    from sharedtable.sim.world import simulate_episode
 
     lay = load_layout("hard")
-    model = ConflictModel.for_layout(lay)
     queries = []
-    for robot in ("task-oriented", "supportive"):
-        for seed in range(seeds):
-            world = World(lay, SimConfig(), planner="exact", seed=seed)
-            inner = world.planner.plan
+    inner = ExactGridPlanner.plan
 
-            def spy(start, goal, checker, rng, inner=inner):
-                queries.append((np.array(start), np.array(goal), checker))
-                return inner(start, goal, checker, rng)
+    def spy(self, start, goal, checker, rng=None):
+        queries.append((np.array(start), np.array(goal), checker))
+        return inner(self, start, goal, checker, rng)
 
-            world.planner.plan = spy
-            world.run_episode(
-                make_robot_policy(robot, model),
-                make_human_policy("closest", model),
-                np.random.default_rng(seed),
-            )
+    ExactGridPlanner.plan = spy
+    try:
+        for robot in ("task-oriented", "supportive"):
+            for seed in range(seeds):
+                simulate_episode(lay, robot, "closest", "exact", seed)
+    finally:
+        ExactGridPlanner.plan = inner
     return queries
 
 
@@ -123,7 +119,7 @@ def episodes(seeds: int) -> dict:
         rows = []
         for seed in range(seeds):
             t0 = time.perf_counter()
-            _, met = simulate_episode(lay, robot, "closest", "exact", seed)
+            _, result = simulate_episode(lay, robot, "closest", "exact", seed)
             t1 = time.perf_counter()
             model = ConflictModel.for_layout(lay)
             play(
@@ -134,7 +130,8 @@ def episodes(seeds: int) -> dict:
                 np.random.default_rng(seed),
             )
             t2 = time.perf_counter()
-            d = met.as_dict()
+            # EpisodeMetrics, or an Episode holding them (trees with the turn kernel)
+            d = getattr(result, "metrics", result).as_dict()
             metrics = {k: v for k, v in d.items() if k not in ("planning_time_s", "turn_log")}
             rows.append((t1 - t0, t2 - t1, metrics))
         out[f"{lay_name}/{robot}"] = rows
