@@ -7,7 +7,8 @@ Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [-
 Every measurement runs in fresh child processes (one per source tree and round, alternated), so
 ``--against SRC`` (the ``src`` of another checkout, e.g. a ``git worktree`` of an older commit)
 is measured under the same machine load as this tree; figures are medians over rounds (2 cores
-shared: timings are noisy, ratios side by side are what count). Per child:
+shared: timings are noisy, ratios side by side are what count; the OMPL backends run in the
+first round only). Per child:
 
 1. Planning queries: every query the simulator asked its planner in seeded ``hard`` episodes
    (both robot policies, exact planner), replayed in order through each backend with the
@@ -229,9 +230,9 @@ def report(runs: dict[str, list[dict]]) -> None:
         for planner in qs["blocked"]:
             cells = ""
             for n in names:
-                rows = first[n]["blocked"][planner]
-                solved = sum(np.isfinite(r[1]) for r in rows)
-                cells += f"{qps(rows):16.1f}{solved:7d}/{nb}"
+                rounds = [r["blocked"][planner] for r in runs[n] if planner in r["blocked"]]
+                solved = sum(np.isfinite(r[1]) for r in rounds[0])
+                cells += f"{med([qps(r) for r in rounds]):16.1f}{solved:7d}/{nb}"
             print(f"{planner:16s}{cells}")
     print(
         "\n2. Episode wall time [ms], median over seeds then rounds; ratio = episode / game and "
@@ -263,10 +264,11 @@ def report(runs: dict[str, list[dict]]) -> None:
                 c = np.array(rows)
                 ok = np.isfinite(c[:, :2]).all(axis=1)
                 ratio = c[ok, 0] / c[ok, 1]
+                ms = [np.median(np.array(r["costs"][variant][label])[ok, 2]) for r in runs[n]]
                 print(
                     f"   {n:8s} {variant:16s} {label:16s} {int(ok.sum()):3d} solved: median "
                     f"{np.median(ratio):.4f}, max {ratio.max():.4f}; planning median "
-                    f"{1e3 * np.median(c[ok, 2]):.1f} ms (cold caches)"
+                    f"{1e3 * med(ms):.1f} ms (cold caches)"
                 )
 
 
@@ -314,12 +316,14 @@ def main() -> None:
     runs: dict[str, list[dict]] = {n: [] for n in trees}
     for k in range(args.rounds):
         for name, src in trees.items():
-            spec = {"episodes": args.episodes, "seeds": args.seeds, "planners": ["exact"]}
-            if k == 0:
-                costs = [(args.blocked, 11), (60, 47)]
-                refine = [0, 2] if name == "this" else [0]
-                spec |= {"planners": list(PLANNERS), "blocked": args.blocked}
-                spec |= {"costs": costs, "refine_rounds": refine}
+            spec = {
+                "episodes": args.episodes,
+                "seeds": args.seeds,
+                "planners": list(PLANNERS) if k == 0 else ["exact"],  # OMPL: slow, once
+                "blocked": args.blocked,
+                "costs": [(args.blocked, 11), (60, 47)],
+                "refine_rounds": [0, 2] if name == "this" else [0],
+            }
             runs[name].append(run_child(src, spec))
     report(runs)
 
