@@ -1,17 +1,23 @@
-"""Collision checking of one arm against the other arm frozen in place (capsules, inflated)."""
+"""Collision checking of one arm against the other arm frozen in place (capsules, inflated).
+
+A checker is a pure function of its :attr:`~ArmObstacleChecker.key` (the arms, the obstacle's
+configuration and the margin, exact floats): the exact planner caches collision maps and
+results by it (:mod:`sharedtable.sim.planning.maps`).
+"""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
-from sharedtable.geometry import (
-    ArmGeometry,
-    capsule_clearance,
-    segment_distance,
-    segment_distance_xy,
-)
+from sharedtable.geometry import ArmGeometry, segment_distance_pre, segment_distance_xy
+from sharedtable.sim.planning.maps import Constraint
+
+# [m] bound on the difference between the scalar and the vectorised clearance (both exact to
+# about 1e-16 m): a start this far beyond the margin is beyond it in both.
+_ROUND_OFF_M = 1e-9
 
 
 class ArmObstacleChecker:
@@ -26,50 +32,85 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
-        seg_s, seg_e = other.segments(self.q_other)
-        self._obs = [(seg_s[i], seg_e[i]) for i in range(2)]
-        self._obs_py = [(tuple(map(float, a)), tuple(map(float, b))) for a, b in self._obs]
+        # The obstacle's base, elbow and hand [m] by the scalar FK (the same floats as
+        # ``other.fk``, whose cosines are the C library's: tested).
+        base, elbow, hand = other.points(float(self.q_other[0]), float(self.q_other[1]))
+        self._obs_py = [(base, elbow), (elbow, hand)]  # the obstacle's links, plain floats
         self._rr = arm.radius + other.radius
-        self._lim = arm.limits
+        (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
+        self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
+        self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
+
+    @property
+    def key(self) -> tuple[Constraint, ...]:
+        """The constraints this checker enforces: ``((arm, other, q_other, margin),)``."""
+        return (self._key,)
+
+    @functools.cached_property
+    def _obs_np(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The obstacle's links for :func:`segment_distance_pre`: starts, directions (both
+        (2 xy, 2 links) [m]) and squared lengths (2,) [m^2]."""
+        pts = self.other.fk(self.q_other)  # (3, 2): base, elbow, hand
+        d2 = pts[1:] - pts[:2]
+        return pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1)
 
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
         to the start's own clearance (minus 1 mm, not below 0), so the arm may move anywhere
-        that is no closer than it already is."""
+        that is no closer than it already is.
+
+        A start clear of the margin by more than round-off is recognised by the scalar
+        :meth:`clearance_at`; only a start near or inside the margin pays for the vectorised
+        :meth:`clearance`, which sets the relaxed margin exactly as it always did.
+        """
+        if self.clearance_at(float(q_start[0]), float(q_start[1])) >= self.margin + _ROUND_OFF_M:
+            return self
         c = float(self.clearance(q_start))
         if c >= self.margin:
             return self
         return ArmObstacleChecker(self.arm, self.other, self.q_other, max(0.0, c - 1e-3))
 
+    def tightened(self, delta: float) -> ArmObstacleChecker:
+        """The same constraint with the margin grown by ``delta`` [m]."""
+        return ArmObstacleChecker(self.arm, self.other, self.q_other, self.margin + delta)
+
     def clearance(self, q: np.ndarray) -> np.ndarray:
-        """Clearance [m] for configurations (..., 2) (vectorised)."""
-        return capsule_clearance(self.arm, q, self.other, self.q_other)
+        """Clearance [m] for configurations (..., 2) (vectorised): exactly
+        :func:`~sharedtable.geometry.capsule_clearance` against the obstacle (tested), by the
+        precomputed-segment kernel with the obstacle's links prepared once."""
+        q = np.asarray(q, dtype=float)
+        starts, ends = self.arm.segments(q.reshape(-1, 2))  # (k, 2 links, 2)
+        d1 = ends - starts
+        a = np.sum(d1 * d1, -1)[:, :, None]
+        p0, d1 = (np.moveaxis(v, -1, 0)[..., None] for v in (starts, d1))  # (2, k, 2, 1)
+        q0, d2, e = self._obs_np  # (2, 2 links), (2, 2 links), (2 links,)
+        dist = segment_distance_pre(p0, d1, a, q0, d2, e).reshape(-1, 4).min(1)
+        return (dist - self.arm.radius - self.other.radius).reshape(q.shape[:-1])
+
+    def clearance_at(self, q0: float, q1: float) -> float:
+        """Clearance [m] of one configuration, in plain Python: the scalar twin of
+        :meth:`clearance` (equal to round-off, about 1e-16 m)."""
+        base, elbow, hand = self.arm.points(q0, q1)
+        (s0, e0), (s1, e1) = self._obs_py
+        d = min(
+            segment_distance_xy(base, elbow, s0, e0),
+            segment_distance_xy(base, elbow, s1, e1),
+            segment_distance_xy(elbow, hand, s0, e0),
+            segment_distance_xy(elbow, hand, s1, e1),
+        )
+        return d - self._rr
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
         """Mask of configurations (..., 2) inside the limits and clear by ``margin``."""
         return self.arm.within_limits(q) & (self.clearance(q) >= self.margin)
 
-    def valid_links(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Mask for precomputed link segments (n, 2, 2) of configurations known to be inside
-        the joint limits (the exact planner's grid)."""
-        obs_s = np.stack([o[0] for o in self._obs])
-        obs_e = np.stack([o[1] for o in self._obs])
-        d = segment_distance(starts[:, :, None, :], ends[:, :, None, :], obs_s, obs_e)
-        return d.reshape(len(starts), 4).min(1) - self._rr >= self.margin
-
     def slack(self, q0: float, q1: float) -> float:
         """Clearance minus margin [m] at one configuration, in plain Python (>= 0: valid);
         -inf outside the joint limits."""
-        lim = self._lim
-        if not (lim[0, 0] <= q0 <= lim[0, 1] and lim[1, 0] <= q1 <= lim[1, 1]):
+        lo0, hi0, lo1, hi1 = self._lim
+        if not (lo0 <= q0 <= hi0 and lo1 <= q1 <= hi1):
             return -math.inf
-        base, elbow, hand = self.arm.points(q0, q1)
-        d = min(
-            segment_distance_xy(p, q, s, e)
-            for p, q in ((base, elbow), (elbow, hand))
-            for s, e in self._obs_py
-        )
-        return d - self._rr - self.margin
+        return self.clearance_at(q0, q1) - self.margin
 
     def valid(self, q0: float, q1: float) -> bool:
         """Scalar validity (fast for OMPL callbacks)."""
@@ -97,8 +138,16 @@ class AllOf:
         self.arm = checkers[0].arm
         self.margin = checkers[0].margin
 
+    @property
+    def key(self) -> tuple[Constraint, ...]:
+        """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
+        return tuple(k for c in self.checkers for k in c.key)
+
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
         return AllOf([c.relaxed_for(q_start) for c in self.checkers])
+
+    def tightened(self, delta: float) -> AllOf:
+        return AllOf([c.tightened(delta) for c in self.checkers])
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         return self.checkers[0].clearance(q)
@@ -114,12 +163,6 @@ class AllOf:
 
     def valid(self, q0: float, q1: float) -> bool:
         return self.slack(q0, q1) >= 0.0
-
-    def valid_links(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        out = self.checkers[0].valid_links(starts, ends)
-        for c in self.checkers[1:]:
-            out = out & c.valid_links(starts, ends)
-        return out
 
     def path_valid(self, path: np.ndarray, step: float) -> bool:
         return bool(np.all(self.valid_many(densify(path, step))))

@@ -1,0 +1,162 @@
+"""The exact planner's configuration-space grid: nodes, 16-connected edges, link segments.
+
+Node ``i * n + j`` is the configuration ``(q1_i, q2_j)`` [rad] of ``n`` evenly spaced values per
+joint over the joint limits. Edges are stored once per unordered pair, sorted by (source,
+destination), which is the canonical order of a CSR matrix, so the free graph of a collision map
+is sliced from them without a sort (:meth:`ConfigGrid.csr`).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from sharedtable.geometry import ArmGeometry
+
+# 16-connected moves (unit, diagonal, knight), each with the cells it passes through: an edge
+# is used only when its end cells and those intermediate cells are free (no corner cutting).
+# Start, passed-through cells and end are always linked by unit steps (tested), so the free
+# graph's connected components are those of the free cells under 4-connectivity.
+MOVES = {
+    (1, 0): [],
+    (0, 1): [],
+    (1, 1): [(1, 0), (0, 1)],
+    (1, -1): [(1, 0), (0, -1)],
+    (2, 1): [(1, 0), (1, 1)],
+    (1, 2): [(0, 1), (1, 1)],
+    (2, -1): [(1, 0), (1, -1)],
+    (1, -2): [(0, -1), (1, -1)],
+}
+
+
+@dataclass(frozen=True, eq=False)
+class ConfigGrid:
+    """Nodes and edges of an ``n`` x ``n`` grid over the joint limits (arrays read-only).
+
+    Attributes:
+        n: cells per joint.
+        nodes: (n*n, 2) configurations [rad].
+        cell: (2,) grid spacing per joint [rad].
+        ei, ej: (E,) edge end nodes, sorted by (ei, ej).
+        ew: (E,) edge lengths [rad].
+        via: (E, 2) nodes an edge passes through (padded with ``ei``).
+        axes: the ``n`` values of each joint [rad] (``nodes[i * n + j] == (axes[0][i],
+            axes[1][j])``).
+        row_start: (n*n + 1,) where each source node's edges begin in ``ei``.
+        order: (E,) for each edge, its position in generation order (move by move, row-major).
+    """
+
+    n: int
+    nodes: np.ndarray
+    cell: np.ndarray
+    ei: np.ndarray
+    ej: np.ndarray
+    ew: np.ndarray
+    via: np.ndarray
+    axes: tuple[np.ndarray, np.ndarray]
+    row_start: np.ndarray
+    order: np.ndarray
+
+    def edge_index(self, a: int, b: int) -> int:
+        """Position of the edge between nodes ``a`` and ``b`` (either way round), else -1."""
+        for i, j in ((a, b), (b, a)):
+            lo, hi = self.row_start[i], self.row_start[i + 1]
+            k = lo + int(np.searchsorted(self.ej[lo:hi], j))
+            if k < hi and self.ej[k] == j:
+                return int(k)
+        return -1
+
+    def near(self, q: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """Mask (n*n,) of the nodes within ``reach`` (2,) [rad] of ``q`` along each joint."""
+        m0 = np.abs(self.axes[0] - q[0]) <= reach[0]
+        m1 = np.abs(self.axes[1] - q[1]) <= reach[1]
+        return (m0[:, None] & m1[None, :]).ravel()
+
+    def edges_free(self, free: np.ndarray) -> np.ndarray:
+        """Mask (E,) of edges whose ends and passed-through nodes are all free.
+
+        Computed move by move on shifted views of the (n, n) free image, then put in the
+        edges' order (the same mask as indexing ``free`` at ``ei``, ``ej`` and ``via``, tested).
+        """
+        img = free.reshape(self.n, self.n)
+        parts = []
+        for (di, dj), mids in MOVES.items():
+            i0, j0 = max(0, -di), max(0, -dj)
+            ni, nj = self.n - abs(di), self.n - abs(dj)
+
+            def view(oi: int, oj: int, i0=i0, j0=j0, ni=ni, nj=nj) -> np.ndarray:
+                return img[i0 + oi : i0 + oi + ni, j0 + oj : j0 + oj + nj]
+
+            mask = view(0, 0) & view(di, dj)
+            for mi, mj in mids:
+                mask = mask & view(mi, mj)
+            parts.append(mask.ravel())
+        return np.concatenate(parts)[self.order]
+
+    def indptr(self, keep: np.ndarray) -> np.ndarray:
+        """CSR row pointers (n*n + 1,) of the kept edges (``keep`` (E,) bool)."""
+        kept_before = np.concatenate([[0], np.cumsum(keep)])
+        return kept_before[self.row_start]
+
+
+@functools.lru_cache(maxsize=8)
+def config_grid(limits: tuple[tuple[float, float], tuple[float, float]], n: int) -> ConfigGrid:
+    """The grid of ``n`` nodes per joint over ``limits`` ((lo, hi) per joint [rad])."""
+    (lo0, hi0), (lo1, hi1) = limits
+    a = np.linspace(lo0, hi0, n)
+    b = np.linspace(lo1, hi1, n)
+    nodes = np.stack(np.meshgrid(a, b, indexing="ij"), -1).reshape(-1, 2)
+    idx = np.arange(n * n).reshape(n, n)
+    ii, jj, ww, via = [], [], [], []
+    for (di, dj), mids in MOVES.items():
+        i0 = np.arange(max(0, -di), n - max(0, di))
+        j0 = np.arange(max(0, -dj), n - max(0, dj))
+        src = idx[np.ix_(i0, j0)].ravel()
+        dst = idx[np.ix_(i0 + di, j0 + dj)].ravel()
+        w = float(np.hypot(di * (a[1] - a[0]), dj * (b[1] - b[0])))
+        m = [idx[np.ix_(i0 + mi, j0 + mj)].ravel() for mi, mj in mids]
+        m += [src] * (2 - len(m))  # pad: the source itself is always checked
+        ii.append(src)
+        jj.append(dst)
+        ww.append(np.full(src.shape, w))
+        via.append(np.stack(m, 1))
+    ei, ej = np.concatenate(ii), np.concatenate(jj)
+    order = np.lexsort((ej, ei))
+    arrays = (nodes, ei[order], ej[order], np.concatenate(ww)[order], np.concatenate(via)[order])
+    row_start = np.concatenate([[0], np.cumsum(np.bincount(arrays[1], minlength=n * n))])
+    for arr in (*arrays, a, b, row_start, order):
+        arr.flags.writeable = False
+    cell = np.array([a[1] - a[0], b[1] - b[0]])
+    return ConfigGrid(n, arrays[0], cell, *arrays[1:], (a, b), row_start, order)
+
+
+@dataclass(frozen=True, eq=False)
+class GridLinks:
+    """An arm's link segments at every grid node, split by what they depend on.
+
+    Link 1 depends on ``q1`` only, so it is kept once per grid row (``n`` segments, repeated
+    over the ``n`` values of ``q2``); link 2 at every node (``n*n`` segments). Each is given as
+    :func:`~sharedtable.geometry.segment_distance_pre` takes it: start ``p0`` (2, k) [m],
+    direction ``d`` (2, k) [m] (coordinate first, contiguous) and squared length ``a`` (k,)
+    [m^2].
+    """
+
+    n: int
+    link1: tuple[np.ndarray, np.ndarray, np.ndarray]
+    link2: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@functools.lru_cache(maxsize=8)
+def grid_links(arm: ArmGeometry, n: int) -> GridLinks:
+    """The link segments of ``arm`` at the nodes of its ``n`` x ``n`` grid."""
+    nodes = config_grid(tuple(map(tuple, arm.limits)), n).nodes
+    starts, ends = arm.segments(nodes)  # (n*n, 2 links, 2)
+    d = ends - starts
+    a = np.sum(d * d, -1)
+    link1 = tuple(np.ascontiguousarray(v[::n, 0].T) for v in (starts, d, a))
+    link2 = tuple(np.ascontiguousarray(v[:, 1].T) for v in (starts, d, a))
+    for arr in (*link1, *link2):
+        arr.flags.writeable = False
+    return GridLinks(n, link1, link2)

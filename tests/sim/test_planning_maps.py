@@ -1,0 +1,371 @@
+"""The exact planner's caches and shortcuts give exactly what the plain computation gives."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sharedtable.board import Cell, Owner
+from sharedtable.geometry import capsule_clearance, segment_distance, segment_distance_pre
+from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
+from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
+from sharedtable.sim.planning.exact import ExactGridPlanner
+from sharedtable.sim.planning.grid import config_grid
+from sharedtable.sim.planning.maps import grid_map
+
+N = 96
+
+
+@pytest.fixture(scope="module")
+def arms(layouts):
+    g = layouts["hard"].geometry
+    return g, g.arm(Owner.ROBOT), g.arm(Owner.HUMAN)
+
+
+def random_q(arm, rng) -> np.ndarray:
+    lim = arm.limits
+    return lim[:, 0] + rng.random(2) * (lim[:, 1] - lim[:, 0])
+
+
+def reference_free(checker, nodes: np.ndarray) -> np.ndarray:
+    """The collision map as first written: every link against every obstacle link by the
+    general :func:`segment_distance`, minus both radii, against the margin (AND over AllOf)."""
+    members = getattr(checker, "checkers", [checker])
+    free = np.ones(len(nodes), dtype=bool)
+    for c in members:
+        starts, ends = c.arm.segments(nodes)
+        obs_s, obs_e = c.other.segments(c.q_other)
+        d = segment_distance(starts[:, :, None, :], ends[:, :, None, :], obs_s, obs_e)
+        free &= d.reshape(len(nodes), 4).min(1) - (c.arm.radius + c.other.radius) >= c.margin
+    return free
+
+
+def reference_grid_path(planner, start, goal, checker):
+    """The exact planner's grid search as first written: the map from the checker's own
+    vectorised validity, every edge and link in one COO matrix, no cache, no component test."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    grid = config_grid(tuple(map(tuple, checker.arm.limits)), planner.grid)
+    nodes, ei, ej, ew, via = grid.nodes, grid.ei, grid.ej, grid.ew, grid.via
+    free = reference_free(checker, nodes)
+    keep = free[ei] & free[ej] & free[via[:, 0]] & free[via[:, 1]]
+    n_all = len(nodes)
+    s_id, g_id = n_all, n_all + 1
+    cell = (checker.arm.limits[:, 1] - checker.arm.limits[:, 0]) / (planner.grid - 1)
+    links = []
+    for vid, q in ((s_id, start), (g_id, goal)):
+        cand = np.flatnonzero(np.all(np.abs(nodes - q) <= 2.01 * cell, axis=1) & free)
+        near = np.array([k for k in cand if checker.segment_valid(q, nodes[k], planner.step)])
+        if near.size == 0:
+            return None
+        links.append((np.full(near.size, vid), near, np.linalg.norm(nodes[near] - q, axis=1)))
+    for _ in range(30):
+        i = np.concatenate([ei[keep]] + [lk[0] for lk in links])
+        j = np.concatenate([ej[keep]] + [lk[1] for lk in links])
+        w = np.concatenate([ew[keep]] + [lk[2] for lk in links])
+        graph = csr_matrix((w, (i, j)), shape=(n_all + 2, n_all + 2))
+        dist, pred = dijkstra(graph, directed=False, indices=s_id, return_predecessors=True)
+        if not np.isfinite(dist[g_id]):
+            return None
+        chain = [g_id]
+        while chain[-1] != s_id:
+            chain.append(int(pred[chain[-1]]))
+        chain.reverse()
+        pts = np.array([start] + [nodes[k] for k in chain[1:-1]] + [goal])
+        bad = [
+            k
+            for k in range(1, len(chain) - 2)
+            if not planner._segments_valid(pts[k], pts[k + 1 : k + 2], checker)[0]
+        ]
+        if not bad:
+            return pts
+        for k in bad:
+            a, b = chain[k], chain[k + 1]
+            keep = keep & ~(((ei == a) & (ej == b)) | ((ei == b) & (ej == a)))
+    return None
+
+
+@settings(max_examples=300)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=8, max_size=8))
+def test_precomputed_kernel_is_bit_identical_to_segment_distance(v):
+    p0, p1, q0, q1 = (np.array(v[k : k + 2]) for k in range(0, 8, 2))
+    d1, d2 = p1 - p0, q1 - q0
+    a, e = np.sum(d1 * d1), np.sum(d2 * d2)
+    if a <= 1e-15 or e <= 1e-15:
+        return
+    assert segment_distance_pre(p0, d1, a, q0, d2, e) == segment_distance(p0, p1, q0, q1)
+
+
+def test_precomputed_kernel_broadcasts_like_segment_distance():
+    rng = np.random.default_rng(3)
+    p0, p1 = rng.uniform(-1, 1, (2, 2500, 2, 1, 2))  # many segment pairs against ...
+    q0, q1 = rng.uniform(-1, 1, (2, 3, 2))  # ... three others
+    d1, d2 = p1 - p0, q1 - q0
+    a, e = np.sum(d1 * d1, -1), np.sum(d2 * d2, -1)
+    first = [np.moveaxis(v, -1, 0) for v in (p0, d1, q0, d2)]  # coordinate first
+    fast = segment_distance_pre(first[0], first[1], a, first[2], first[3], e)
+    assert fast.shape == (2500, 2, 3)
+    assert np.array_equal(fast, segment_distance(p0, p1, q0, q1))
+
+
+def test_scalar_fk_gives_the_vectorised_fk_floats(arms):
+    """The checkers take the obstacle's points from the scalar FK and the grid maps from the
+    vectorised one: the same floats (numpy's cosines are the C library's here)."""
+    g, robot, human = arms
+    rng = np.random.default_rng(14)
+    for arm in (robot, human):
+        for _ in range(2000):
+            q = random_q(arm, rng)
+            assert arm.fk(q).tolist() == [list(p) for p in arm.points(*q)]
+
+
+def test_checker_clearance_is_capsule_clearance(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        qh = random_q(human, rng)
+        chk = ArmObstacleChecker(robot, human, qh, 0.02)
+        q = np.stack([random_q(robot, rng) for _ in range(30)]).reshape(5, 6, 2)
+        assert np.array_equal(chk.clearance(q), capsule_clearance(robot, q, human, qh))
+        assert chk.clearance(q[0, 0]) == capsule_clearance(robot, q[0, 0], human, qh)
+
+
+def test_precomputed_kernel_rejects_degenerate_segments():
+    z = np.zeros((2, 1))
+    with pytest.raises(ValueError, match="positive length"):
+        segment_distance_pre(z, z, np.zeros(1), np.zeros(2), np.ones(2), np.float64(2.0))
+
+
+@pytest.mark.parametrize("owner", list(Owner))
+def test_cached_maps_equal_the_checkers_own_validity(arms, owner):
+    """On seeded random obstacle poses (and margins), the cached map of the grid nodes is
+    bit-for-bit the map as first computed, cold and warm."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+    rng = np.random.default_rng(4)
+    nodes = config_grid(tuple(map(tuple, arm.limits)), N).nodes
+    for _ in range(12):
+        chk = ArmObstacleChecker(arm, other, random_q(other, rng), float(rng.choice([0, 0.02])))
+        clear_caches()
+        cold = grid_map(chk.key, N).free
+        warm = grid_map(chk.key, N).free
+        assert np.array_equal(cold, reference_free(chk, nodes))
+        assert np.array_equal(warm, cold)
+    assert cache_stats()["grid maps"] == (1, 1)
+
+
+def test_all_of_map_is_the_and_of_its_members(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(5)
+    nodes = config_grid(tuple(map(tuple, robot.limits)), N).nodes
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    for _ in range(5):
+        chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.02)
+        both = AllOf([chk, rest])
+        expected = reference_free(chk, nodes) & reference_free(rest, nodes)
+        assert np.array_equal(grid_map(both.key, N).free, expected)
+        assert np.array_equal(reference_free(both, nodes), expected)
+
+
+def test_free_edges_by_shifted_views_equal_indexing():
+    rng = np.random.default_rng(12)
+    grid = config_grid(((-1.0, 1.0), (0.0, 2.0)), 17)
+    for density in (0.3, 0.7, 0.95, 1.0):
+        free = rng.random(17 * 17) < density
+        expected = free[grid.ei] & free[grid.ej] & free[grid.via[:, 0]] & free[grid.via[:, 1]]
+        assert np.array_equal(grid.edges_free(free), expected)
+
+
+def test_free_graph_is_the_canonical_csr_of_its_edges(arms):
+    from scipy.sparse import csr_matrix
+
+    g, robot, human = arms
+    chk = ArmObstacleChecker(robot, human, human.choose_ik(g.cell_xy(Cell(3, 7))), 0.02)
+    gm = grid_map(chk.key, N)
+    grid = gm.grid
+    ref = csr_matrix((grid.ew[gm.keep], (grid.ei[gm.keep], grid.ej[gm.keep])), shape=(N * N,) * 2)
+    assert np.array_equal(ref.indptr, gm.indptr)
+    assert np.array_equal(ref.indices, grid.ej[gm.keep])
+    assert np.array_equal(ref.data, grid.ew[gm.keep])
+
+
+def test_moves_pass_through_unit_steps():
+    """Each move's end is reached from its start by unit steps through its own passed-through
+    cells (why the free graph's components are those of the free cells, 4-connected)."""
+    from sharedtable.sim.planning.grid import MOVES
+
+    for (di, dj), via in MOVES.items():
+        cells, reached = {(0, 0), (di, dj), *via}, {(0, 0)}
+        for _ in range(len(cells)):
+            reached |= {
+                c for c in cells for r in reached if abs(c[0] - r[0]) + abs(c[1] - r[1]) == 1
+            }
+        assert (di, dj) in reached, (di, dj)
+
+
+def test_component_test_agrees_with_dijkstra(arms):
+    """Two free nodes share a component exactly when Dijkstra on the free graph links them,
+    on seeded random obstacle poses."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components, dijkstra
+
+    g, robot, human = arms
+    rng = np.random.default_rng(6)
+    split = 0
+    for _ in range(8):
+        rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+        chk = AllOf([ArmObstacleChecker(robot, human, random_q(human, rng), 0.02), rest])
+        gm = grid_map(chk.key, N)
+        grid = gm.grid
+        graph = csr_matrix((grid.ew[gm.keep], grid.ej[gm.keep], gm.indptr), shape=(N * N,) * 2)
+        free = np.flatnonzero(gm.free)
+        src = int(rng.choice(free))
+        dist = dijkstra(graph, directed=False, indices=src)
+        for dst in rng.choice(free, 40):
+            assert gm.connected(np.array([src]), np.array([dst])) == np.isfinite(dist[dst])
+        split += not np.all(np.isfinite(dist[free]))
+        _, ref = connected_components(graph, directed=False)  # same partition of free nodes
+        pairs = {(int(a), int(b)) for a, b in zip(gm.labels[free], ref[free], strict=True)}
+        assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
+    assert split  # some poses do split the free space
+
+
+def test_grid_search_equals_the_plain_search(arms):
+    """Seeded queries between random configurations and IK goals (solvable and not): the
+    grid path (or its absence) is exactly that of the uncached search over every edge."""
+    g, robot, human = arms
+    rng = np.random.default_rng(8)
+    planner = ExactGridPlanner(grid=N)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    outcomes = set()
+    compared = 0
+    while compared < 30:
+        qh = human.choose_ik(g.cell_xy(Cell(int(rng.integers(g.rows)), int(rng.integers(g.cols)))))
+        chk = AllOf([ArmObstacleChecker(robot, human, qh, 0.02), rest])
+        start = robot.choose_ik(g.cell_xy(Cell(int(rng.integers(g.rows)), int(rng.integers(15)))))
+        goal = random_q(robot, rng) if compared % 3 == 0 else robot.ik(g.cell_xy(Cell(6, 7)))[0]
+        if not (chk.valid(*start) and chk.valid(*goal)):
+            continue
+        got = planner._grid_path(start, goal, chk)
+        ref = reference_grid_path(planner, start, goal, chk)
+        assert (got is None) == (ref is None)
+        if got is not None:
+            assert np.array_equal(got, ref)
+        outcomes.add(got is None)
+        compared += 1
+    assert outcomes == {True, False}
+
+
+def test_cached_plans_equal_fresh_plans(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(9)
+    planner = ExactGridPlanner(grid=N)
+    qh = human.choose_ik(g.cell_xy(Cell(3, 7)))
+    chk = ArmObstacleChecker(robot, human, qh, 0.02)
+    for _ in range(10):
+        start, goal = random_q(robot, rng), random_q(robot, rng)
+        clear_caches()
+        fresh = planner.plan(start, goal, chk)
+        again = planner.plan(start, goal, ArmObstacleChecker(robot, human, qh.copy(), 0.02))
+        assert fresh.status == again.status
+        assert (fresh.path is None and again.path is None) or np.array_equal(fresh.path, again.path)
+        if again.path is not None:
+            again.path[:] = 0.0  # a caller may write to its path: the cache is not affected
+            assert np.array_equal(planner.plan(start, goal, chk).path, fresh.path)
+    assert cache_stats()["plan results"][0] >= 1
+
+
+def test_relaxed_margin_is_the_vectorised_rule(arms):
+    """The scalar fast path of ``relaxed_for`` gives the margin of the vectorised rule, for
+    starts far from, near and inside the obstacle's margin."""
+    g, robot, human = arms
+    rng = np.random.default_rng(10)
+    relaxed = 0
+    for _ in range(300):
+        chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.05)
+        q = random_q(robot, rng)
+        c = float(chk.clearance(q))
+        assert math.isclose(chk.clearance_at(*q), c, abs_tol=1e-12)
+        expected = chk.margin if c >= chk.margin else max(0.0, c - 1e-3)
+        got = chk.relaxed_for(q)
+        assert got.margin == expected
+        assert (got is chk) == (c >= chk.margin)
+        relaxed += got is not chk
+    assert relaxed > 10
+
+
+def test_lru_cache_is_bounded_and_recent_first():
+    cache: LruCache[int] = LruCache("test", 2)
+    calls = []
+    for k in (1, 2, 1, 3, 2):
+        cache.get(k, lambda k=k: calls.append(k) or k)
+    assert calls == [1, 2, 3, 2] and len(cache) == 2
+    cache.clear()
+    assert len(cache) == 0 and (cache.hits, cache.misses) == (0, 0)
+
+
+def reference_relax(planner, path, checker):
+    """Vertex relaxation as first written: one dense check per candidate and per drop test."""
+    from sharedtable.sim.planning import densify
+
+    path = path.copy()
+    for _ in range(planner.relax_passes):
+        moved = False
+        for k in range(1, len(path) - 1):
+            mid = 0.5 * (path[k - 1] + path[k + 1])
+            for alpha in (1.0, 0.5, 0.25, 0.125):
+                cand = path[k] + alpha * (mid - path[k])
+                if np.allclose(cand, path[k]):
+                    break
+                pts = densify(np.stack([path[k - 1], cand, path[k + 1]]), planner.step)
+                if np.all(checker.valid_many(pts)):
+                    path[k] = cand
+                    moved = True
+                    break
+        if len(path) > 2:
+            keep = [0]
+            for k in range(1, len(path) - 1):
+                if not planner._segments_valid(path[keep[-1]], path[k + 1 : k + 2], checker)[0]:
+                    keep.append(k)
+            keep.append(len(path) - 1)
+            path = path[keep]
+        if not moved:
+            break
+    return path
+
+
+def test_relaxation_equals_the_plain_relaxation(layouts):
+    """On the grid paths of seeded blocked queries (before and after shortcutting), the batched
+    relaxation gives exactly the path of the one-check-at-a-time relaxation."""
+    from test_planning import queries
+
+    planner = ExactGridPlanner(grid=N)
+    compared = 0
+    for s, g, chk in queries(layouts["hard"], 30, seed=23):
+        grid_path = planner._grid_path(s, g, chk)
+        if grid_path is None:
+            continue
+        for path in (grid_path, planner._shortcut(grid_path, chk)):
+            assert np.array_equal(planner._relax(path, chk), reference_relax(planner, path, chk))
+            compared += 1
+    assert compared >= 10
+
+
+def test_coarse_first_dense_checks_give_the_same_answers(arms):
+    """Checking every 8th sample first (long batches) answers exactly as checking all."""
+    g, robot, human = arms
+    rng = np.random.default_rng(13)
+    coarse, full = ExactGridPlanner(), ExactGridPlanner()
+    full.COARSE_FIRST = 10**9
+    mixed = 0
+    for _ in range(20):
+        chk = ArmObstacleChecker(robot, human, random_q(human, rng), 0.02)
+        a = random_q(robot, rng)
+        bs = np.stack([random_q(robot, rng) for _ in range(25)])
+        got = coarse._segments_valid(a, bs, chk)
+        assert np.array_equal(got, full._segments_valid(a, bs, chk))
+        mixed += 0 < got.sum() < len(got)
+    assert mixed >= 5
