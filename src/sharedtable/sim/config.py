@@ -62,6 +62,13 @@ class SimConfig(BaseModel):
         0.2, gt=0, le=10, description="RRTConnect time limit per query [s] (as collision checks)"
     )
     exact_grid: int = Field(96, ge=16, le=512, description="exact planner grid cells per joint")
+    exact_refine_rounds: int = Field(
+        2,
+        ge=0,
+        le=10,
+        description="exact planner: corner-cutting rounds after shortcutting (0: none); "
+        "brings the path cost within 1% of a 384-cell grid",
+    )
     collision_step_rad: float = Field(
         0.02, ge=1e-4, le=0.5, description="joint-space resolution of path collision checks [rad]"
     )

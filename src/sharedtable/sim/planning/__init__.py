@@ -62,7 +62,11 @@ def _exact(config) -> Planner:
     """2-DOF grid Dijkstra + shortcutting, deterministic (default)."""
     from sharedtable.sim.planning.exact import ExactGridPlanner
 
-    return ExactGridPlanner(grid=config.exact_grid, step=config.collision_step_rad)
+    return ExactGridPlanner(
+        grid=config.exact_grid,
+        step=config.collision_step_rad,
+        refine_rounds=config.exact_refine_rounds,
+    )
 
 
 @PLANNERS.register("ompl-rrtstar")
