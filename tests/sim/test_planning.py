@@ -136,3 +136,19 @@ def test_corner_cutting_shortens_and_stays_clear(layouts):
             ]
             assert all(np.all(chk.valid_many(densify(seg, 0.001))) for seg in on_cut)
     assert cut >= 2
+
+
+def test_every_checker_implements_the_state_checker_protocol(layouts):
+    import numpy as np
+
+    from sharedtable.board import Owner
+    from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, StateChecker
+
+    g = layouts["hard"].geometry
+    rob, hum = g.arm(Owner.ROBOT), g.arm(Owner.HUMAN)
+    one = ArmObstacleChecker(rob, hum, g.rest_configuration(Owner.HUMAN), 0.02)
+    both = AllOf([one, ArmObstacleChecker(rob, hum, np.array([0.3, 1.0]), 0.09)])
+    for checker in (one, both, one.relaxed_for(g.rest_configuration(Owner.ROBOT))):
+        assert isinstance(checker, StateChecker)
+        q = g.rest_configuration(Owner.ROBOT)
+        assert checker.valid(*q) == bool(checker.valid_many(q[None])[0])

@@ -21,7 +21,12 @@ import numpy as np
 
 from sharedtable.registry import Registry
 from sharedtable.sim.planning.cache import clear_caches
-from sharedtable.sim.planning.collision import ArmObstacleChecker, densify, path_cost
+from sharedtable.sim.planning.collision import (
+    ArmObstacleChecker,
+    StateChecker,
+    densify,
+    path_cost,
+)
 
 
 @dataclass
@@ -49,7 +54,7 @@ class Planner(Protocol):
         self,
         start: np.ndarray,
         goal: np.ndarray,
-        checker: ArmObstacleChecker,
+        checker: StateChecker,
         rng: np.random.Generator,
     ) -> PlanResult: ...
 
@@ -97,6 +102,7 @@ __all__ = [
     "ArmObstacleChecker",
     "PlanResult",
     "Planner",
+    "StateChecker",
     "clear_caches",
     "densify",
     "make_planner",

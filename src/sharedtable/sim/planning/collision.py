@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -18,6 +19,39 @@ from sharedtable.sim.planning.maps import Constraint
 # [m] bound on the difference between the scalar and the vectorised clearance (both exact to
 # about 1e-16 m): a start this far beyond the margin is beyond it in both.
 _ROUND_OFF_M = 1e-9
+
+
+@runtime_checkable
+class StateChecker(Protocol):
+    """What every state-validity checker provides to the planners and the simulator (one arm's
+    configurations against an obstacle; :class:`ArmObstacleChecker` and :class:`AllOf`)."""
+
+    arm: ArmGeometry
+    margin: float  # [m] required clearance
+
+    def key(self) -> tuple:
+        """Hashable identity of the constraint (the planners' cache key)."""
+
+    def relaxed_for(self, q_start: np.ndarray) -> StateChecker:
+        """The checker with its margin relaxed to a start configuration's clearance."""
+
+    def clearance(self, q: np.ndarray) -> np.ndarray:
+        """[m] clearance of configurations (..., 2)."""
+
+    def valid_many(self, q: np.ndarray) -> np.ndarray:
+        """Mask of valid configurations (..., 2)."""
+
+    def slack(self, q0: float, q1: float) -> float:
+        """[m] clearance minus margin at one configuration (>= 0: valid)."""
+
+    def valid(self, q0: float, q1: float) -> bool:
+        """Is one configuration valid?"""
+
+    def path_valid(self, path: np.ndarray, step: float) -> bool:
+        """Is a piecewise-linear joint path valid, checked every ``step`` [rad]?"""
+
+    def segment_valid(self, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
+        """Is the straight joint segment ``qa -> qb`` valid (exact, by safe stepping)?"""
 
 
 class ArmObstacleChecker:

@@ -23,7 +23,7 @@ import numpy as np
 
 from sharedtable.sim.planning import PlanResult
 from sharedtable.sim.planning.cache import LruCache
-from sharedtable.sim.planning.collision import ArmObstacleChecker
+from sharedtable.sim.planning.collision import StateChecker
 from sharedtable.sim.planning.maps import GridMap, grid_map
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
@@ -56,7 +56,7 @@ class ExactGridPlanner:
         self.relax_passes = relax_passes
         self.refine_rounds = refine_rounds
 
-    def plan(self, start, goal, checker: ArmObstacleChecker, rng=None) -> PlanResult:
+    def plan(self, start, goal, checker: StateChecker, rng=None) -> PlanResult:
         t0 = time.perf_counter()
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)

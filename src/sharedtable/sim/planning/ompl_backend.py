@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from sharedtable.sim.planning import PlanResult
-from sharedtable.sim.planning.collision import ArmObstacleChecker
+from sharedtable.sim.planning.collision import StateChecker
 
 CHECKS_PER_S = 150_000  # collision checks per second of budget (measured rate of this checker)
 
@@ -55,7 +55,7 @@ class OmplPlanner:
         self.max_checks = int(budget_s * CHECKS_PER_S)
         self.cost_tolerance = cost_tolerance
 
-    def plan(self, start, goal, checker: ArmObstacleChecker, rng: np.random.Generator):
+    def plan(self, start, goal, checker: StateChecker, rng: np.random.Generator):
         ob, og, ou = _ompl()
         t0 = time.perf_counter()
         start = np.asarray(start, dtype=float)
