@@ -110,7 +110,7 @@ def test_builtin_experiments_load_with_their_conditions():
     held = load_experiment("heldout")
     assert held.spec.tuning_set == "random:50:1" and held.layouts[0] == "random-2-0"
     sens = load_experiment("sensitivity")
-    assert len(sens.settings) == 8
+    assert len(sens.settings) == 9 and sens.settings["default"] == sens.config
     fast = sens.settings["r+h+s+"]
     assert (fast.robot_joint_speed_rad_s, fast.human_joint_speed_rad_s, fast.stop_distance_m) == (
         3.0,

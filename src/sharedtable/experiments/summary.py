@@ -309,6 +309,29 @@ def _effect(claim: str, source: str, holds, detail, human: str, setting: str = "
     }
 
 
+def effects_matrix(effects: list[dict]) -> list[str]:
+    """The effects as a markdown table: one row per setting (and human), one column per claim,
+    ``yes`` / ``NO`` in the cells (the sensitivity experiment's table)."""
+    claims = list(dict.fromkeys(e["claim"] for e in effects))
+    rows = list(dict.fromkeys((e["setting"], e["human"]) for e in effects))
+    held = {(e["setting"], e["human"], e["claim"]): e["holds"] for e in effects}
+    out = [
+        "Which of the paper's effects hold, per setting:",
+        "",
+        "| Setting | Human | " + " | ".join(claims) + " |",
+        "|---|---|" + "---|" * len(claims),
+    ]
+    for setting, human in rows:
+        cells = [
+            "-"
+            if (setting, human, c) not in held
+            else ("yes" if held[(setting, human, c)] else "NO")
+            for c in claims
+        ]
+        out.append(f"| {setting} | {human} | " + " | ".join(cells) + " |")
+    return out
+
+
 def _fmt(v, digits: int = 2) -> str:
     return "-" if v is None else f"{v:.{digits}f}"
 
@@ -358,7 +381,9 @@ def markdown(summary: dict) -> str:
                 f"{t['diff_mean']:+.2f} | {ci} | {t['test']} | {p} | "
                 f"{'-' if frac is None else f'{100 * frac:.0f}%'} |"
             )
-    if summary["effects"]:
+    if summary["effects"] and with_setting:
+        lines += ["", *effects_matrix(summary["effects"])]
+    elif summary["effects"]:
         held = sum(e["holds"] for e in summary["effects"])
         lines += ["", f"The paper's effects ({held} of {len(summary['effects'])} hold):", ""]
         for e in summary["effects"]:
