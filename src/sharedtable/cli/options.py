@@ -36,33 +36,18 @@ def _names(registry: Registry) -> str:
 
 
 LayoutArg = Annotated[str, typer.Argument(metavar="LAYOUT", help=LAYOUT_HELP, show_default=False)]
-RobotOpt = Annotated[
-    str,
-    typer.Option(
-        "--robot",
-        metavar="POLICY",
-        help=f"robot policy: {_names(ROBOT_POLICIES)}",
-        callback=_choice(ROBOT_POLICIES),
-    ),
-]
-HumanOpt = Annotated[
-    str,
-    typer.Option(
-        "--human",
-        metavar="MODEL",
-        help=f"simulated human: {_names(HUMAN_POLICIES)}",
-        callback=_choice(HUMAN_POLICIES),
-    ),
-]
-PlannerOpt = Annotated[
-    str,
-    typer.Option(
-        "--planner",
-        metavar="PLANNER",
-        help=f"motion planner: {_names(PLANNERS)}",
-        callback=_choice(PLANNERS),
-    ),
-]
+
+
+def registry_option(flag: str, metavar: str, what: str, registry: Registry):
+    """An option whose value must be a name of ``registry`` (its names listed in ``--help``)."""
+    return typer.Option(
+        flag, metavar=metavar, help=f"{what}: {_names(registry)}", callback=_choice(registry)
+    )
+
+
+RobotOpt = Annotated[str, registry_option("--robot", "POLICY", "robot policy", ROBOT_POLICIES)]
+HumanOpt = Annotated[str, registry_option("--human", "MODEL", "simulated human", HUMAN_POLICIES)]
+PlannerOpt = Annotated[str, registry_option("--planner", "PLANNER", "motion planner", PLANNERS)]
 SeedOpt = Annotated[int, typer.Option("--seed", min=0, metavar="N", help="random seed (>= 0)")]
 SetOpt = Annotated[
     list[str],
