@@ -179,6 +179,9 @@ def test_corrupt_foreign_and_damaged_results_are_refused(small, tmp_path):
     write_results(good.drop(columns=["run_id"]), path)
     with pytest.raises(SharedTableError, match="damaged: it lacks the columns run_id"):
         run_experiment(small, tmp_path, progress=False)
+    write_results(good.drop(columns=["safety_stops"]), path)
+    with pytest.raises(SharedTableError, match="damaged: it lacks the columns safety_stops"):
+        run_experiment(small, tmp_path, progress=False)
     write_results(good.assign(seed=np.nan), path)
     with pytest.raises(SharedTableError, match="damaged: bad seed value nan"):
         run_experiment(small, tmp_path, progress=False)

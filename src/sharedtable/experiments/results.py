@@ -35,7 +35,20 @@ from pathlib import Path
 from sharedtable.errors import SharedTableError
 
 FORMAT = {"format": "sharedtable-results", "version": 2}
-REQUIRED_COLUMNS = ("run_id", "experiment", "layout", "robot", "human", "planner", "seed", "failed")
+REQUIRED_COLUMNS = (
+    "run_id",
+    "experiment",
+    "layout",
+    "robot",
+    "human",
+    "planner",
+    "seed",
+    "failed",
+    "task_time_s",
+    "robot_time_s",
+    "human_time_s",
+    "safety_stops",
+)
 TABLE = "results.parquet"
 PARTS = "results.parts"
 LOCK = ".results.lock"
