@@ -59,7 +59,7 @@ def test_the_cli_upgrades_and_exports(tmp_path, capsys):
 
     db = f"sqlite:///{tmp_path / 'cli.db'}"
     assert run(["study", "upgrade", "--db", db]) == 0
-    assert "schema empty -> 0002" in capsys.readouterr().out
+    assert "schema empty -> 0003" in capsys.readouterr().out
     assert run(["study", "export", "--db", db, "-o", str(tmp_path / "t.csv")]) == 2
     assert "no study named 'default'" in capsys.readouterr().err
     empty = f"sqlite:///{tmp_path / 'empty.db'}"

@@ -66,11 +66,14 @@ def new_study(
     scheme: Annotated[str, Form()] = "balanced-latin-square",
     robots: Annotated[str, Form()] = ", ".join(PAPER_DESIGN.robots),
     scenarios: Annotated[str, Form()] = ", ".join(PAPER_DESIGN.scenarios),
+    trial_mode: Annotated[str, Form()] = "lab",
 ) -> RedirectResponse:
     """Create a study."""
     design = Design(_levels(robots), _levels(scenarios))
     with request.app.state.db.write() as session:
-        study = create_study(session, name, design, scheme, np.random.default_rng())
+        study = create_study(
+            session, name, design, scheme, np.random.default_rng(), trial_mode=trial_mode
+        )
         study_id = study.id
     return _back(f"/experimenter/studies/{study_id}")
 
@@ -102,7 +105,12 @@ def study_page(request: Request, study_id: int) -> HTMLResponse:
         ]
         letters = sorted(study.design["letters"].items(), key=lambda kv: kv[1])
         context = {
-            "study": {"id": study.id, "name": study.name, "scheme": study.scheme},
+            "study": {
+                "id": study.id,
+                "name": study.name,
+                "scheme": study.scheme,
+                "trial_mode": study.trial_mode,
+            },
             "scheme_text": SCHEMES[study.scheme],
             "block": block_size(design, study.scheme),
             "letters": letters,
@@ -129,6 +137,7 @@ def _participant_context(session: Session, participant_id: int) -> dict[str, Any
             "position": p.position + 1,
             "study_id": p.study_id,
             "study": p.study.name,
+            "trial_mode": p.study.trial_mode,
             "consented": p.consented_at is not None,
             "demographics": p.demographics is not None,
         },
@@ -143,6 +152,10 @@ def _participant_context(session: Session, participant_id: int) -> dict[str, Any
                 "source": t.source,
                 "measures": {m: getattr(t, m) for m in MEASURE_COLUMNS} if t.has_measures else None,
                 "answered": t.response is not None,
+                "attempts": [
+                    {"number": a.number, "status": a.status, "reason": a.reason, "seed": a.seed}
+                    for a in t.attempts
+                ],
             }
             for t in p.trials
         ],

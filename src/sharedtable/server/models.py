@@ -13,20 +13,26 @@ from typing import Any
 
 from sqlalchemy import (
     JSON,
+    BigInteger,
     CheckConstraint,
     DateTime,
     Float,
     ForeignKey,
+    Index,
     Integer,
     String,
     Text,
     UniqueConstraint,
+    text,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 ITEMS = ("q1", "q2", "q3", "q4", "q5", "i1", "i2", "i3", "i4", "i5")
 TRIAL_STATUSES = ("scheduled", "done", "excluded")
 TRIAL_SOURCES = ("experimenter", "api", "live", "browser")
+TRIAL_MODES = ("lab", "browser")
+"""Where a study's trials happen: with the robot in the lab, or played in the browser."""
+ATTEMPT_STATUSES = ("running", "finished", "incomplete")
 
 
 def utcnow() -> datetime:
@@ -41,9 +47,11 @@ class Base(DeclarativeBase):
 
 
 class Study(Base):
-    """A study: its design (factor levels, condition letters) and counterbalancing scheme."""
+    """A study: its design (factor levels, condition letters), counterbalancing scheme and
+    where its trials happen (``trial_mode``: ``lab`` or ``browser``)."""
 
     __tablename__ = "studies"
+    __table_args__ = (CheckConstraint(f"trial_mode IN {TRIAL_MODES}", name="ck_study_trial_mode"),)
 
     id: Mapped[int] = mapped_column(primary_key=True)
     name: Mapped[str] = mapped_column(String(200), unique=True)
@@ -51,6 +59,7 @@ class Study(Base):
     scheme: Mapped[str] = mapped_column(String(40))
     secret: Mapped[str] = mapped_column(String(64))
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    trial_mode: Mapped[str] = mapped_column(String(20), default="lab", server_default="lab")
 
     participants: Mapped[list[Participant]] = relationship(
         back_populates="study", order_by="Participant.position"
@@ -135,6 +144,9 @@ class Trial(Base):
 
     participant: Mapped[Participant] = relationship(back_populates="trials")
     response: Mapped[Response | None] = relationship(back_populates="trial")
+    attempts: Mapped[list[PlayAttempt]] = relationship(
+        back_populates="trial", order_by="PlayAttempt.number"
+    )
 
     @property
     def has_measures(self) -> bool:
@@ -170,3 +182,38 @@ class Response(Base):
     def answers(self) -> dict[str, int]:
         """``{"q1": ..., "i5": ...}``."""
         return {item: getattr(self, item) for item in ITEMS}
+
+
+class PlayAttempt(Base):
+    """One attempt at an in-browser trial: its seed, how it ended, the participant's choices.
+
+    A trial is recorded (its measures set) only by a ``finished`` attempt, in the same
+    transaction; an attempt that was abandoned (the tab closed, the server stopped) is
+    ``incomplete`` with its reason, and the trial stays scheduled for a fresh attempt. At most
+    one attempt per trial is ``running`` (a partial unique index).
+    """
+
+    __tablename__ = "play_attempts"
+    __table_args__ = (
+        UniqueConstraint("trial_id", "number", name="uq_attempt_number"),
+        CheckConstraint(f"status IN {ATTEMPT_STATUSES}", name="ck_attempt_status"),
+        Index(
+            "ix_attempt_running",
+            "trial_id",
+            unique=True,
+            sqlite_where=text("status = 'running'"),
+            postgresql_where=text("status = 'running'"),
+        ),
+    )
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    trial_id: Mapped[int] = mapped_column(ForeignKey("trials.id", ondelete="CASCADE"))
+    number: Mapped[int] = mapped_column(Integer)
+    seed: Mapped[int] = mapped_column(BigInteger)
+    status: Mapped[str] = mapped_column(String(20), default="running")
+    reason: Mapped[str | None] = mapped_column(Text)
+    choices: Mapped[list[str] | None] = mapped_column(JSON)
+    started_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    ended_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
+
+    trial: Mapped[Trial] = relationship(back_populates="attempts")

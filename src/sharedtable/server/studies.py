@@ -18,7 +18,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from sharedtable.errors import SharedTableError
-from sharedtable.server.models import Participant, Study, Trial
+from sharedtable.server.models import TRIAL_MODES, Participant, Study, Trial
 from sharedtable.study.design import PAPER_DESIGN, SCHEMES, Design, condition_letters, schedule
 
 DEFAULT_STUDY = "default"
@@ -36,23 +36,58 @@ def _key(robot: str, scenario: str) -> str:
     return f"{robot}/{scenario}"
 
 
+def check_playable_design(design: Design) -> None:
+    """Refuse a design whose trials cannot be played in the browser: every robot mode must be
+    a registered robot policy, every scenario a layout (``easy``, ``hard``, a file).
+
+    Raises:
+        SharedTableError: Naming the first level that is neither.
+    """
+    from sharedtable.layout import load_layout
+    from sharedtable.policies import ROBOT_POLICIES
+
+    for robot in design.robots:
+        if robot not in ROBOT_POLICIES:
+            raise SharedTableError(
+                f"in-browser trials need robot modes that are robot policies; {robot!r} is not "
+                f"(choose from {', '.join(ROBOT_POLICIES.names())})"
+            )
+    for scenario in design.scenarios:
+        try:
+            load_layout(scenario)
+        except SharedTableError as exc:
+            raise SharedTableError(
+                f"in-browser trials need scenarios that are layouts; {scenario!r}: {exc}"
+            ) from None
+
+
 def create_study(
     session: Session,
     name: str,
     design: Design = PAPER_DESIGN,
     scheme: str = DEFAULT_SCHEME,
     rng: np.random.Generator | None = None,
+    trial_mode: str = "lab",
 ) -> Study:
     """Create a study; condition letters are assigned in an order drawn from ``rng``.
 
+    Args:
+        trial_mode: ``lab`` (trials with the robot, recorded by the experimenter or the live
+            loop) or ``browser`` (the participant plays each trial on their page).
+
     Raises:
-        SharedTableError: For an empty or taken name, or an unknown scheme.
+        SharedTableError: For an empty or taken name, an unknown scheme or trial mode, or a
+            design that cannot be played in the browser (``trial_mode="browser"``).
     """
     name = name.strip()
     if not name or len(name) > 200:
         raise SharedTableError("a study needs a name of 1 to 200 characters")
     if scheme not in SCHEMES:
         raise SharedTableError(f"unknown counterbalancing scheme {scheme!r}; use {list(SCHEMES)}")
+    if trial_mode not in TRIAL_MODES:
+        raise SharedTableError(f"unknown trial mode {trial_mode!r}; use {list(TRIAL_MODES)}")
+    if trial_mode == "browser":
+        check_playable_design(design)
     if session.scalar(select(Study).where(Study.name == name)) is not None:
         raise SharedTableError(f"a study named {name!r} already exists")
     generator = rng if rng is not None else np.random.default_rng()
@@ -67,6 +102,7 @@ def create_study(
         design={**design.to_dict(), "letters": codes},
         scheme=scheme,
         secret=secrets.token_hex(32),
+        trial_mode=trial_mode,
     )
     session.add(study)
     session.flush()
