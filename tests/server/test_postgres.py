@@ -126,3 +126,47 @@ def _no_position_twice(client) -> None:
         rows = session.execute(text("SELECT position FROM participants")).scalars().all()
     positions = Counter(rows)
     assert max(positions.values()) == 1  # no position twice
+
+
+def test_an_in_browser_trial_on_postgresql(pg_url):
+    """Migration 0003 (a column added in place, a partial unique index) and one attempt."""
+    import warnings
+
+    from sqlalchemy.exc import IntegrityError
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+
+    from sharedtable.server.app import create_app
+    from sharedtable.server.attempts import finish_attempt, play_purpose, play_ticket, start_attempt
+    from sharedtable.server.models import PlayAttempt
+    from sharedtable.server.responses import DemographicAnswers, form_token, record_demographics
+    from sharedtable.server.studies import participant_by_id
+    from sharedtable.server.trials import Measures
+
+    app = create_app(pg_url)
+    with TestClient(app) as client:
+        made = client.post("/experimenter/studies", data={"name": "pg", "trial_mode": "browser"})
+        assert made.status_code == 200 and "played in the browser" in made.text
+        p = client.post("/api/participants", json={"study": "pg"}).json()
+        client.post(f"/participant/{p['code']}/consent", data={"agree": "yes"})
+        db = app.state.db
+        with db.write() as session:
+            person = participant_by_id(session, p["id"])
+            token = form_token(person, play_purpose(0))
+            answers = DemographicAnswers(
+                age=40, gender="female", handedness="right", robot_experience=3
+            )
+            record_demographics(session, person, answers)
+        with db.write() as session:
+            attempt = start_attempt(session, play_ticket(session, p["code"], 0, token), seed=5)
+        with pytest.raises(IntegrityError), db.write() as session:  # one running attempt
+            session.add(PlayAttempt(trial_id=attempt.trial_id, number=9, seed=1, status="running"))
+        with db.write() as session:
+            finish_attempt(session, attempt.id, Measures(**MEASURES), ["H1"])
+        with db.read() as session:
+            trial = participant_by_id(session, p["id"]).trials[0]
+            assert (trial.status, trial.source, trial.safety_stops) == ("done", "browser", 2)
+            assert [a.status for a in trial.attempts] == ["finished"]
+    app.state.engine.dispose()

@@ -9,10 +9,16 @@ underneath, so the pages are plain Jinja2 templates and forms with no JavaScript
 Every handler runs one transaction and commits it *before* the response is built, so an
 answer the participant saw accepted survives a killed server. Errors answer with one clear
 sentence: JSON ``{"error": ...}`` under ``/api``, an HTML page elsewhere.
+
+The app holds the server's live in-browser trials (``app.state.play``, a
+:class:`~sharedtable.server.play_hub.PlayHub`): at start it closes, as incomplete, any attempt
+a previous server process left running; at shutdown it stops the live ones the same way.
 """
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +29,10 @@ from fastapi.templating import Jinja2Templates
 from sqlalchemy import Engine
 
 from sharedtable.errors import SharedTableError
+from sharedtable.server.attempts import NotPlayable
 from sharedtable.server.db import DEFAULT_DB, Database, make_engine
 from sharedtable.server.migrate import upgrade
+from sharedtable.server.play_hub import PlayHub, PlayLimits
 from sharedtable.server.responses import ForgedSubmission
 from sharedtable.server.studies import NotFound
 from sharedtable.server.trials import TrialConflict
@@ -36,7 +44,7 @@ def status_of(error: SharedTableError) -> int:
     """The HTTP status of a refused request."""
     if isinstance(error, NotFound):
         return 404
-    if isinstance(error, TrialConflict):
+    if isinstance(error, TrialConflict | NotPlayable):
         return 409
     if isinstance(error, ForgedSubmission):
         return 403
@@ -57,24 +65,46 @@ def render(request: Request, name: str, status_code: int = 200, **context: Any) 
     return TEMPLATES.TemplateResponse(request, name, context, status_code=status_code)
 
 
-def create_app(db: str | Engine = DEFAULT_DB, migrate: bool = True) -> FastAPI:
+def create_app(
+    db: str | Engine = DEFAULT_DB,
+    migrate: bool = True,
+    play: PlayLimits | None = None,
+    play_seeds: Callable[[], int] | None = None,
+) -> FastAPI:
     """The study server for database ``db`` (a URL, a path, or an engine).
 
     Args:
         db: Where the study lives.
         migrate: Bring the schema to the newest migration first.
+        play: How in-browser trials run (defaults: :class:`PlayLimits`).
+        play_seeds: Draws each in-browser attempt's seed (default: at random; tests pass one).
 
     Raises:
         SharedTableError: For a bad database URL.
     """
-    from sharedtable.server import api, experimenter, participant
+    from sharedtable.server import api, experimenter, participant, play_routes
 
     engine = db if isinstance(db, Engine) else make_engine(db)
     if migrate:
         upgrade(engine)
-    app = FastAPI(title="sharedtable study server", docs_url="/api/docs", redoc_url=None)
+    database = Database(engine)
+    hub = PlayHub(database, play, play_seeds)
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        hub.abandon_all("the server restarted during the trial")
+        try:
+            yield
+        finally:
+            await hub.close()
+            hub.abandon_all("the server stopped during the trial")
+
+    app = FastAPI(
+        title="sharedtable study server", docs_url="/api/docs", redoc_url=None, lifespan=lifespan
+    )
     app.state.engine = engine
-    app.state.db = Database(engine)
+    app.state.db = database
+    app.state.play = hub
 
     @app.exception_handler(SharedTableError)
     async def _refused(request: Request, error: SharedTableError) -> Any:
@@ -96,4 +126,5 @@ def create_app(db: str | Engine = DEFAULT_DB, migrate: bool = True) -> FastAPI:
     app.include_router(api.router)
     app.include_router(experimenter.router)
     app.include_router(participant.router)
+    app.include_router(play_routes.router)
     return app

@@ -4,7 +4,9 @@ Nothing here names a condition: a trial is "Trial 2 of 4 (condition B)"; the tem
 only the letter. Reverse-keyed items are not marked. Each page is one form of labelled radio
 groups (a ``fieldset`` and ``legend`` per question), usable with the keyboard alone; every
 answer is required, checked in the browser and again here. The page for the next trial waits
-until the experimenter has finished the trial (it reloads itself every few seconds).
+until the experimenter has finished the trial (it reloads itself every few seconds); in a
+study whose trials are played in the browser it is the play page instead
+(:mod:`~sharedtable.server.play_routes`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from sqlalchemy.orm import Session
 
 from sharedtable.server.app import render
 from sharedtable.server.models import ITEMS, Participant, Trial
+from sharedtable.server.play_routes import play_context
 from sharedtable.server.responses import (
     GENDERS,
     HANDS,
@@ -90,6 +93,9 @@ def page(request: Request, code: str) -> HTMLResponse:
         trial = next_trial(p)
         if trial is None:
             return render(request, "participant_done.html", code=p.code)
+        if trial.status != "done" and p.study.trial_mode == "browser":
+            context = play_context(p, trial, request.app.state.play.limits.config)
+            return render(request, "participant_play.html", **context)
         if trial.status != "done":
             return render(
                 request,
