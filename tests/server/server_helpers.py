@@ -18,6 +18,18 @@ MEASURES = {
     "human_supportive_actions": 0,
 }
 ANSWERS = {**{f"q{k}": 4 for k in range(1, 6)}, **{f"i{k}": 3 for k in range(1, 6)}}
+CHROMIUM = os.environ.get("SHAREDTABLE_CHROMIUM", "/usr/bin/chromium")
+"""Debian's chromium (Playwright's own browser download cannot work here)."""
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def free_port() -> int:
@@ -30,8 +42,9 @@ def free_port() -> int:
 class ServerProcess:
     """``sharedtable study serve`` in a subprocess, on 127.0.0.1."""
 
-    def __init__(self, db: str, port: int | None = None) -> None:
+    def __init__(self, db: str, port: int | None = None, options: list[str] | None = None) -> None:
         self.db = db
+        self.options = list(options or [])  # more ``study serve`` options
         self.port = port or free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.process: subprocess.Popen[bytes] | None = None
@@ -42,7 +55,7 @@ class ServerProcess:
 
         main = "import sys; from sharedtable.cli import main; sys.argv[0] = 'sharedtable'; main()"
         command = [sys.executable, "-c", main, "study", "serve", "--db", self.db]
-        command += ["--port", str(self.port)]
+        command += ["--port", str(self.port), *self.options]
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         self.process = subprocess.Popen(
             command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env

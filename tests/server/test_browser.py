@@ -7,7 +7,8 @@ keyboard only). Then the export is analysed by ``sharedtable analyze``.
 
 Runs Debian's chromium (``/usr/bin/chromium``; Playwright's own browser download cannot work
 here). Without it the tests skip, unless ``SHAREDTABLE_REQUIRE_CHROMIUM=1`` (``.ci/run``).
-Screenshots go to a temporary folder, or to ``$SHAREDTABLE_SCREENSHOTS`` (``docs/img``).
+Screenshots go to a temporary folder, or to ``$SHAREDTABLE_SCREENSHOTS`` (``docs/img``). The
+``browser`` and ``shots`` fixtures are in ``conftest.py``.
 """
 
 from __future__ import annotations
@@ -15,52 +16,15 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import re
-import shutil
 from pathlib import Path
 
 import httpx
-import pytest
 from server_helpers import ANSWERS, MEASURES
 
-CHROMIUM = os.environ.get("SHAREDTABLE_CHROMIUM", "/usr/bin/chromium")
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 PHONE = {"width": 390, "height": 844}
 TABLET = {"width": 820, "height": 1180}
 BLIND = ("task-oriented", "supportive", "easy", "scenario")
-
-
-@pytest.fixture(scope="module")
-def browser():
-    reason = ""
-    if not (Path(CHROMIUM).is_file() or shutil.which(CHROMIUM)):
-        reason = f"chromium not found at {CHROMIUM} (apt-get install chromium)"
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if reason:
-        if os.environ.get("SHAREDTABLE_REQUIRE_CHROMIUM") == "1":
-            pytest.fail(reason)
-        pytest.skip(reason)
-    with sync_api.sync_playwright() as playwright:
-        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield instance
-        instance.close()
-
-
-@pytest.fixture()
-def shots(tmp_path) -> Path:
-    folder = Path(os.environ.get("SHAREDTABLE_SCREENSHOTS", tmp_path / "shots"))
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
 
 
 def _blind(page) -> None:

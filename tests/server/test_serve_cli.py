@@ -22,6 +22,7 @@ def test_bad_databases_and_ports(tmp_path, capsys):
         (["--db", "postgresql://u:p@127.0.0.1:1/none"], "cannot open postgresql://"),
         (["--db", "oracle://x/y"], "unsupported database 'oracle'"),
         (["--port", "0"], "--port must be in 1..65535, got 0"),
+        (["--max-play", "0"], "--max-play must be at least 1, got 0"),
     ]
     for argv, fragment in cases:
         assert run(["study", "serve", *argv]) == 2, argv

@@ -268,10 +268,20 @@ def serve(
         str, typer.Option(help="Address to listen on (0.0.0.0 for the lab network).")
     ] = "127.0.0.1",
     port: Annotated[int, typer.Option(metavar="N", help="Port.")] = 8000,
+    max_play: Annotated[
+        int | None,
+        typer.Option(
+            metavar="N",
+            help="In-browser trials played at once (default 16; one more is asked to wait; "
+            "docs/study-server.md has the measured capacity).",
+        ),
+    ] = None,
 ) -> None:
     """Run the study server (participant and experimenter pages, JSON API) on a database."""
     if not 0 < port < 65536:
         raise fail(f"--port must be in 1..65535, got {port}")
+    if max_play is not None and max_play < 1:
+        raise fail(f"--max-play must be at least 1, got {max_play}")
     import socket
 
     import uvicorn
@@ -285,9 +295,11 @@ def serve(
             raise fail(f"cannot listen on {host}:{port}: {exc.strerror}") from exc
 
     from sharedtable.server.app import create_app
+    from sharedtable.server.play_hub import PlayLimits
 
     try:
-        application = create_app(db)
+        limits = PlayLimits() if max_play is None else PlayLimits(max_sessions=max_play)
+        application = create_app(db, play=limits)
     except OperationalError as exc:
         raise fail(f"cannot open {db}: {str(exc.orig).strip().splitlines()[0]}") from exc
     typer.echo(f"study server on http://{host}:{port}/experimenter (database {db})", err=True)

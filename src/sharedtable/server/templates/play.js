@@ -56,11 +56,11 @@
       "text-anchor": "middle"}).textContent = name;
   }
 
-  for (const [owner, label] of [["robot", "Robot"], ["human", "You"]]) {
+  for (const [owner, label] of [["robot", "Robot's side"], ["human", "Your side"]]) {
     const [bx, by] = scene.initial[owner][0];
     el("circle", {cx: X(bx), cy: Y(by), r: 0.03, fill: C.arm_edge});
-    el("text", {x: X(bx) + 0.05, y: Y(by) + 0.008, "font-size": 0.026, fill: C.label,
-      "font-weight": 700}).textContent = label;
+    const y = owner === "robot" ? -yEdge + 0.04 : yEdge - 0.02;  // the corners, clear of the arms
+    el("text", {x: -hw, y, "font-size": 0.026, fill: C.label, "font-weight": 700}).textContent = label;
   }
 
   // --- moving parts (layers: safety zone, blocks on the table, arms, held blocks) -------------
