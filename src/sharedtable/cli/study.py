@@ -272,7 +272,7 @@ def serve(
         int | None,
         typer.Option(
             metavar="N",
-            help="In-browser trials played at once (default 16; one more is asked to wait; "
+            help="In-browser trials played at once (default 32; one more is asked to wait; "
             "docs/study-server.md has the measured capacity).",
         ),
     ] = None,

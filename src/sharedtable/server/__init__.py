@@ -4,12 +4,17 @@ Needs the ``server`` extra (FastAPI, SQLAlchemy, Alembic, psycopg, uvicorn). Not
 imported here; ``sharedtable study serve`` imports :mod:`sharedtable.server.app` when it runs.
 
 * :mod:`~sharedtable.server.db` - engine from a URL (SQLite file or PostgreSQL), sessions;
-* :mod:`~sharedtable.server.models` - the tables (studies, participants, trials, responses);
+* :mod:`~sharedtable.server.models` - the tables (studies, participants, trials, responses,
+  play attempts);
 * :mod:`~sharedtable.server.migrate` - Alembic migrations, run at start and by ``study upgrade``;
 * :mod:`~sharedtable.server.studies` - studies, participants, pseudonymous codes, schedules;
 * :mod:`~sharedtable.server.trials` - recording a trial's measures, done / excluded;
 * :mod:`~sharedtable.server.responses` - consent, demographics, questionnaire answers;
 * :mod:`~sharedtable.server.export` - the trial log (the schema ``analyze`` reads);
+* :mod:`~sharedtable.server.play` - an in-browser trial's simulation (pure stepping logic);
+* :mod:`~sharedtable.server.attempts` - who may play which trial, its attempts in the database;
+* :mod:`~sharedtable.server.play_hub` - the server's live in-browser trials, stepped in real
+  time; :mod:`~sharedtable.server.play_routes` - their page and WebSocket;
 * :mod:`~sharedtable.server.app` - the ASGI app: :mod:`~sharedtable.server.api` (JSON),
   :mod:`~sharedtable.server.experimenter` and :mod:`~sharedtable.server.participant` (pages).
 """

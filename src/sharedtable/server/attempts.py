@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sqlalchemy import select, update
+from sqlalchemy import update
 from sqlalchemy.orm import Session
 
 from sharedtable.errors import SharedTableError
@@ -38,8 +38,6 @@ class PlayTicket:
     participant_id: int
     code: str
     k: int
-    trials: int  # how many trials the participant has
-    letter: str
     robot: str  # the condition: never sent to the participant's page
     scenario: str
 
@@ -90,15 +88,7 @@ def play_ticket(session: Session, code: str, k: int, token: str) -> PlayTicket:
         raise NotFound("unknown participant code; please ask the experimenter for yours")
     check_token(participant, play_purpose(k), token)
     trial = check_playable(participant, k)
-    return PlayTicket(
-        participant.id,
-        participant.code,
-        k,
-        len(participant.trials),
-        trial.letter,
-        trial.robot,
-        trial.scenario,
-    )
+    return PlayTicket(participant.id, participant.code, k, trial.robot, trial.scenario)
 
 
 def _ended(attempt: PlayAttempt, status: str, reason: str | None, choices) -> None:
@@ -178,12 +168,3 @@ def abandon_running(session: Session, reason: str) -> int:
         .values(status="incomplete", reason=reason[:REASON_CHARS], ended_at=utcnow())
     )
     return int(result.rowcount or 0)
-
-
-def attempts_of(session: Session, trial_id: int) -> list[PlayAttempt]:
-    """A trial's attempts, oldest first."""
-    return list(
-        session.scalars(
-            select(PlayAttempt).where(PlayAttempt.trial_id == trial_id).order_by(PlayAttempt.number)
-        )
-    )

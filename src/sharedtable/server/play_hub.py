@@ -67,7 +67,7 @@ class PlayLimits:
         config: Simulator parameters (defaults if None).
     """
 
-    max_sessions: int = 16
+    max_sessions: int = 32
     speed: float = 1.0
     frame_hz: float = 50.0
     disconnect_timeout_s: float = 30.0
