@@ -24,6 +24,7 @@ from sharedtable.policies import make_human_policy
 from sharedtable.sim.world import simulate_episode
 
 TABLET = {"width": 820, "height": 1180}
+PHONE = {"width": 390, "height": 844}
 BLIND = ("task-oriented", "supportive", "easy", "hard", "scenario")
 DEADLINE_S = 180.0  # against a hang only (a trial takes about 20 s of real time)
 POLL_S = 0.03
@@ -115,6 +116,11 @@ def test_one_in_browser_trial_played_to_the_end(browser, server, shots):
     page.wait_for_selector("text=Trial 1 of 4 (condition ")
     page.wait_for_selector("#start:not([hidden])")
     _blind(page.inner_text("body"))
+    phone = browser.new_context(viewport=PHONE).new_page()  # the same page on a phone
+    phone.goto(f"{base}/participant/{code}")
+    phone.wait_for_selector("#start:not([hidden])")
+    assert phone.evaluate("document.documentElement.scrollWidth") <= PHONE["width"]
+    phone.close()
     page.keyboard.press("Enter")  # Start has the focus
 
     chosen: set[int] = set()
