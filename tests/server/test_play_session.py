@@ -11,7 +11,8 @@ from sharedtable.conflicts import ConflictModel
 from sharedtable.errors import SharedTableError
 from sharedtable.layout import load_layout
 from sharedtable.policies import make_human_policy
-from sharedtable.server.play import ChoiceRefused, Pacer, PlayPhase, PlaySession, scene
+from sharedtable.server.play import ChoiceRefused, PlayPhase, PlaySession, scene
+from sharedtable.server.play_live import Pacer
 from sharedtable.sim.world import simulate_episode
 
 CONDITIONS = [(lay, robot) for lay in ("easy", "hard") for robot in ("task-oriented", "supportive")]

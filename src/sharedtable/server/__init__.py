@@ -13,8 +13,9 @@ imported here; ``sharedtable study serve`` imports :mod:`sharedtable.server.app`
 * :mod:`~sharedtable.server.export` - the trial log (the schema ``analyze`` reads);
 * :mod:`~sharedtable.server.play` - an in-browser trial's simulation (pure stepping logic);
 * :mod:`~sharedtable.server.attempts` - who may play which trial, its attempts in the database;
-* :mod:`~sharedtable.server.play_hub` - the server's live in-browser trials, stepped in real
-  time; :mod:`~sharedtable.server.play_routes` - their page and WebSocket;
+* :mod:`~sharedtable.server.play_hub` - the server's live in-browser trials (bounded);
+  :mod:`~sharedtable.server.play_live` - one of them, stepped in real time, and its pages;
+  :mod:`~sharedtable.server.play_routes` - their page and WebSocket;
 * :mod:`~sharedtable.server.app` - the ASGI app: :mod:`~sharedtable.server.api` (JSON),
   :mod:`~sharedtable.server.experimenter` and :mod:`~sharedtable.server.participant` (pages).
 """

@@ -26,14 +26,12 @@ signal), so their decision time is not in the measures; the page shows it as the
 With the same seed, a participant who always picks the block the ``closest`` human model would
 pick reproduces ``simulate --human closest`` exactly (tested).
 
-The :class:`Pacer` maps wall-clock time to the control steps due, so the server can step a
-session in real time (or faster, for tests) without this module reading a clock.
+This module reads no clock: the server paces a session (:class:`~.play_live.Pacer`).
 """
 
 from __future__ import annotations
 
 import enum
-import math
 from typing import Any
 
 import numpy as np
@@ -296,42 +294,3 @@ def _xy(geometry: TableGeometry, location: Location) -> list[float]:
     """[m] a cell's or slot's centre, rounded to 10 um for the page."""
     x, y = geometry.location_xy(location)
     return [round(float(x), 5), round(float(y), 5)]
-
-
-class Pacer:
-    """How many control steps are due at a wall-clock time: real time times ``speed``.
-
-    The pacer runs only while the arms move: :meth:`resume` at a turn's start re-anchors it,
-    so time spent choosing is not owed as steps. Times are in seconds of any monotonic clock,
-    passed in (this class reads no clock).
-
-    Args:
-        step_s: [s] the simulator's control step.
-        speed: Simulated seconds per wall-clock second (1: real time).
-    """
-
-    def __init__(self, step_s: float, speed: float = 1.0) -> None:
-        if not (step_s > 0 and speed > 0 and math.isfinite(step_s * speed)):
-            raise SharedTableError(f"need step_s > 0 and speed > 0, got {step_s}, {speed}")
-        self.step_s = step_s
-        self.speed = speed
-        self._origin_s = 0.0
-        self._taken = 0
-
-    def resume(self, now_s: float) -> None:
-        """Start counting from ``now_s`` [s] (a turn starts)."""
-        self._origin_s = now_s
-        self._taken = 0
-
-    def due(self, now_s: float) -> int:
-        """Control steps owed at ``now_s`` [s] and not yet taken."""
-        owed = math.floor((now_s - self._origin_s) * self.speed / self.step_s + 1e-9)
-        return max(0, owed - self._taken)
-
-    def took(self, steps: int) -> None:
-        """``steps`` control steps were taken."""
-        self._taken += steps
-
-    def next_due_s(self) -> float:
-        """[s] the wall-clock time at which the next step falls due."""
-        return self._origin_s + (self._taken + 1) * self.step_s / self.speed

@@ -21,7 +21,8 @@ from sharedtable.errors import SharedTableError
 from sharedtable.server.attempts import play_purpose
 from sharedtable.server.models import Participant, Trial
 from sharedtable.server.play import scene
-from sharedtable.server.play_hub import PlayHub, Subscriber
+from sharedtable.server.play_hub import PlayHub
+from sharedtable.server.play_live import Subscriber
 from sharedtable.server.responses import form_token
 from sharedtable.viz import palette
 
