@@ -13,11 +13,13 @@ from sharedtable.policies.base import (
 )
 from sharedtable.policies.human import ClosestFirstHuman
 from sharedtable.policies.robot import SupportiveRobot, TaskOrientedRobot, build_plan
+from sharedtable.policies.planned import PlannedRobot  # noqa: E402 (registers 'planned')
 
 __all__ = [
     "HUMAN_POLICIES",
     "ROBOT_POLICIES",
     "ClosestFirstHuman",
+    "PlannedRobot",
     "Policy",
     "SupportiveRobot",
     "TaskOrientedRobot",
