@@ -130,12 +130,17 @@ def main() -> None:
     free = df[df.stops == 0]
     rt = free[free.r_src >= 0]
     model_r = np.array(
-        [unit.robot_action_s(p, s, d) - unit.dwell_s for p, s, d in zip(rt.pose, rt.r_src, rt.r_dst)]
+        [
+            unit.robot_action_s(p, s, d) - unit.dwell_s
+            for p, s, d in zip(rt.pose, rt.r_src, rt.r_dst, strict=True)
+        ]
     )
     meas_r = rt.r_dur.to_numpy(float) - unit.dwell_s
     ht = free[free.h_src >= 0]
     reaction = 0.30
-    model_h = np.array([unit.human_action_s(s, d) - unit.dwell_s for s, d in zip(ht.h_src, ht.h_dst)])
+    model_h = np.array(
+        [unit.human_action_s(s, d) - unit.dwell_s for s, d in zip(ht.h_src, ht.h_dst, strict=True)]
+    )
     meas_h = ht.h_dur.to_numpy(float) - unit.dwell_s - reaction
     k_r = float(model_r @ meas_r / (model_r @ model_r))
     k_h = float(model_h @ meas_h / (model_h @ model_h))
@@ -149,7 +154,7 @@ def main() -> None:
     X = np.array(
         [
             pair_features(clearance, a, b, c, d, scale)
-            for a, b, c, d in zip(both.r_src, both.r_dst, both.h_src, both.h_dst)
+            for a, b, c, d in zip(both.r_src, both.r_dst, both.h_src, both.h_dst, strict=True)
         ]
     ).reshape(-1, N_FEATURES)
     X1 = np.hstack([np.ones((len(X), 1)), X])

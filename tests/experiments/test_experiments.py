@@ -311,7 +311,7 @@ def test_a_deterministic_condition_is_one_value_not_n_samples():
     s = summarize(_fake(rows))
     assert s["conditions"]["easy/supportive"]["safety_stops"]["deterministic"] is True
     t = _tests(s, "easy", "safety_stops")
-    assert t["deterministic"] == {"task-oriented": False, "variant": True}
+    assert t["deterministic"] == {"baseline": False, "variant": True}
     assert t["test"].startswith("one-sample Wilcoxon")
     both = summarize(_fake([("easy", r, 15.0, 3) for r in ("task-oriented", "supportive")] * 5))
     t = _tests(both, "easy", "task_time_s")

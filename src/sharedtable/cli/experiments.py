@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from sharedtable.cli import app
-from sharedtable.cli.options import JsonOpt, SetOpt, out_option
+from sharedtable.cli.options import ExecutorOpt, JsonOpt, SchedulerOpt, SetOpt, out_option
 
 
 @app.command(short_help="Reproduce the paper's simulation table (Sec. V, Table I).")
@@ -27,6 +27,8 @@ def reproduce(
     jobs: Annotated[
         int, typer.Option(min=0, metavar="N", help="worker processes (0: all cores)")
     ] = 0,
+    executor: ExecutorOpt = "process",
+    scheduler: SchedulerOpt = None,
     out: Annotated[Path, out_option("output folder", metavar="FOLDER")] = Path("results"),
     experiment: Annotated[
         str,
@@ -66,7 +68,9 @@ def reproduce(
         experiment, runs=runs, planner=planner, sim=overrides, layouts=layouts, humans=human
     )
     out = output_dir(out)
-    report = run_experiment(exp, out, jobs=jobs, progress=not as_json)
+    report = run_experiment(
+        exp, out, jobs=jobs, progress=not as_json, executor=executor, scheduler=scheduler
+    )
     df = report.results
     meta = {
         "experiment": exp.name,
@@ -76,8 +80,11 @@ def reproduce(
         "runs_executed_now": report.executed,
         "runs_reused": report.reused,
         "workers": report.jobs,
+        "executor": report.executor,
     }
-    summary = summarize(df, exp.paper_values(), meta)
+    summary = summarize(
+        df, exp.paper_values(), meta, reference=exp.spec.reference, metrics=tuple(exp.spec.metrics)
+    )
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     md = markdown(summary)
     write_text(out / "summary.md", f"# {exp.name}: reproduction of Table I\n\n{md}")

@@ -1,8 +1,8 @@
 """The CLI's shared options, declared once (``Annotated`` typer options).
 
-Choices come from the registries (``--robot``, ``--human``, ``--planner``), so ``--help`` lists
-the real ones and an unknown name is one ``error:`` line listing them. Every command uses these
-instead of declaring its own.
+Choices come from the registries (``--robot``, ``--human``, ``--planner``, ``--executor``), so
+``--help`` lists the real ones and an unknown name is one ``error:`` line listing them. Every
+command uses these instead of declaring its own.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from typing import Annotated
 
 import typer
 
+from sharedtable.experiments.executors import EXECUTORS
 from sharedtable.policies import HUMAN_POLICIES, ROBOT_POLICIES
 from sharedtable.registry import Registry
 from sharedtable.sim.planning import PLANNERS
@@ -58,6 +59,23 @@ PlannerOpt = Annotated[
         metavar="PLANNER",
         help=f"motion planner: {_names(PLANNERS)}",
         callback=_choice(PLANNERS),
+    ),
+]
+ExecutorOpt = Annotated[
+    str,
+    typer.Option(
+        "--executor",
+        metavar="NAME",
+        help=f"where an experiment's runs execute: {_names(EXECUTORS)}",
+        callback=_choice(EXECUTORS),
+    ),
+]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="an existing Dask scheduler (tcp://host:8786) instead of a local cluster",
     ),
 ]
 SeedOpt = Annotated[int, typer.Option("--seed", min=0, metavar="N", help="random seed (>= 0)")]

@@ -1,26 +1,30 @@
 """Run an experiment's runs in parallel, resumably, with a progress bar (on stderr).
 
 Each run is identified by a hash of everything that determines it (``Run.run_id``); rows already
-in the output folder with the same id are reused, all others are run. Workers are separate
-processes (at most one per core and per run to do) that exit when their parent dies. Finished
-rows are saved as they come (:class:`~sharedtable.experiments.results.ResultsStore`), and the
-returned table is in the experiment's run order, whatever order the workers finished in.
+in the output folder with the same id are reused, all others are run by an executor
+(:mod:`sharedtable.experiments.executors`: a local process pool by default, at most one worker
+per core and per run to do, workers that exit when their parent dies; or a Dask cluster).
+Finished rows are saved as they come (:class:`~sharedtable.experiments.results.ResultsStore`),
+and the returned table is in the experiment's run order, whatever order the workers finished in.
+Every column but the wall-clock ones (:data:`WALL_CLOCK_COLUMNS`) is the same whichever
+executor and however many workers ran it.
 """
 
 from __future__ import annotations
 
 import os
-import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from sharedtable.errors import SharedTableError
+from sharedtable.experiments.executors import make_executor
 from sharedtable.experiments.results import ResultsStore
 from sharedtable.experiments.spec import Experiment, Run
 
 SAVE_EVERY_S = 2.0  # [s] append finished rows at most this often (and at the end)
+WALL_CLOCK_COLUMNS = ("wall_time_s", "planning_time_s")  # [s] measured, not simulated
 
 
 @dataclass
@@ -30,7 +34,8 @@ class RunReport:
     results: object  # pandas DataFrame of the experiment's runs, in run order
     executed: int  # runs simulated now
     reused: int  # rows taken from the folder (same run_id)
-    jobs: int  # worker processes used
+    jobs: int  # workers used
+    executor: str = "process"
 
 
 def execute_run(run: Run, experiment: str = "") -> dict:
@@ -68,9 +73,24 @@ def worker_count(jobs: int, n_runs: int) -> int:
 
 
 def run_experiment(
-    exp: Experiment, out_dir: Path, jobs: int = 1, progress: bool = True
+    exp: Experiment,
+    out_dir: Path,
+    jobs: int = 1,
+    progress: bool = True,
+    executor: str = "process",
+    scheduler: str | None = None,
+    on_row: Callable[[dict], None] | None = None,
 ) -> RunReport:
     """Run every run of ``exp`` whose row is not yet in ``out_dir`` (see the module docstring).
+
+    Args:
+        exp: the experiment.
+        out_dir: the results folder.
+        jobs: workers (0: all cores); with ``scheduler``, the cluster's workers are used.
+        progress: show a progress bar on stderr.
+        executor: a registered executor (``process``, ``dask``).
+        scheduler: an existing cluster's scheduler address (``dask``).
+        on_row: called with each finished row as it arrives (before it is saved).
 
     Raises:
         SharedTableError: a results file in ``out_dir`` is corrupt, foreign or damaged; the run
@@ -84,7 +104,7 @@ def run_experiment(
         existing = store.read()
         done = set(existing["run_id"]) & set(order)
         todo = [r for r in runs if r.run_id not in done]
-        workers = worker_count(jobs, len(todo))
+        runner = make_executor(executor, worker_count(jobs, len(todo)), scheduler)
         pending: list[dict] = []
         executed = 0
         last_save = time.monotonic()
@@ -98,7 +118,9 @@ def run_experiment(
         try:
             with _progress(progress, len(todo)) as bar:
                 task = bar.add_task(f"{exp.name}: {len(todo)} runs", total=len(todo))
-                for row in _execute(todo, workers, exp.name):
+                for row in runner.execute(execute_run, todo, exp.name) if todo else ():
+                    if on_row is not None:
+                        on_row(row)
                     pending.append(row)
                     executed += 1
                     bar.advance(task)
@@ -124,36 +146,7 @@ def run_experiment(
     mine = full[full["run_id"].isin(order.keys())].copy()
     mine["_order"] = mine["run_id"].map(order)
     mine = mine.sort_values("_order").drop(columns="_order").reset_index(drop=True)
-    return RunReport(mine, executed, len(done), workers)
-
-
-def _watch_parent(parent: int) -> None:
-    """Worker initializer: exit as soon as the parent process is gone (e.g. ``kill -9``)."""
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
-def _execute(todo: list[Run], workers: int, name: str):
-    if workers <= 1:
-        for run in todo:
-            yield execute_run(run, name)
-        return
-    with ProcessPoolExecutor(
-        max_workers=workers, initializer=_watch_parent, initargs=(os.getpid(),)
-    ) as pool:
-        futures = [pool.submit(execute_run, run, name) for run in todo]
-        try:
-            for fut in as_completed(futures):
-                yield fut.result()
-        except BaseException:
-            for f in futures:
-                f.cancel()
-            raise
+    return RunReport(mine, executed, len(done), runner.workers, executor)
 
 
 def _progress(enabled: bool, total: int):

@@ -76,6 +76,16 @@ class ExperimentFile(BaseModel):
     tuning_set: str | None = Field(
         None, description="the random layouts the parameters were tuned on (never reported)"
     )
+    layout_runs: dict[str, int] = Field(
+        default_factory=dict,
+        description="seeds per condition for some of the file's layouts (instead of runs)",
+    )
+    reference: str | None = Field(
+        None, description="a robot of the file every other robot is also paired against"
+    )
+    metrics: list[str] = Field(
+        ["task_time_s", "safety_stops"], min_length=1, description="metrics summarised"
+    )
 
     @model_validator(mode="after")
     def _names_known(self) -> ExperimentFile:
@@ -92,6 +102,18 @@ class ExperimentFile(BaseModel):
                         f"unknown {kind} {n!r}: not a variant of the file and not one of "
                         f"{', '.join(registry.names())}"
                     )
+        for lay, n in self.layout_runs.items():
+            if lay not in self.layouts:
+                raise ValueError(f"layout_runs: {lay!r} is not one of the file's layouts")
+            if not 1 <= n <= MAX_RUNS:
+                raise ValueError(f"layout_runs: {lay!r} must have 1..{MAX_RUNS} runs")
+        if self.reference is not None and self.reference not in self.robots:
+            raise ValueError(f"reference {self.reference!r} is not one of the file's robots")
+        from sharedtable.sim.metrics import METRIC_KEYS
+
+        bad = [m for m in self.metrics if m not in METRIC_KEYS]
+        if bad:
+            raise ValueError(f"unknown metric {bad[0]!r}; choose from {', '.join(METRIC_KEYS)}")
         return self
 
 
@@ -259,15 +281,18 @@ class Experiment:
         self.layout_specs = list(layouts) if layouts else list(spec.layouts)
         self.sources["layouts"] = "command line" if layouts else source
         names: list[str] = []
+        self._layout_runs: dict[str, int] = {}
         for s in self.layout_specs:
-            names += random_layout.expand(s)
+            expanded = random_layout.expand(s)
+            names += expanded
+            for n in expanded:
+                self._layout_runs.setdefault(n, spec.layout_runs.get(s, self.n_runs))
         self.layouts = list(dict.fromkeys(names))
         total = (
-            len(self.layouts)
+            sum(self._layout_runs[n] for n in self.layouts)
             * len(spec.robots)
             * len(spec.humans)
             * len(self.settings)
-            * self.n_runs
         )
         if total > MAX_RUNS:
             raise SharedTableError(
@@ -309,11 +334,15 @@ class Experiment:
             for hum in s.humans
         ]
 
+    def runs_of(self, layout: str) -> int:
+        """Seeds per condition on ``layout`` (the file's ``layout_runs``, else ``runs``)."""
+        return self._layout_runs[layout]
+
     def runs(self) -> list[Run]:
         return [
             Run(c, seed)
             for c in self.conditions()
-            for seed in range(self.first_seed, self.first_seed + self.n_runs)
+            for seed in range(self.first_seed, self.first_seed + self.runs_of(c.layout))
         ]
 
     def paper_values(self) -> dict[tuple[str, str], PaperValue]:

@@ -6,7 +6,9 @@ scenario; its runs differ only in the seed, so the unit of analysis is the *run*
 random layouts of one ``random:N:SEED`` set form one scenario whose unit is the *layout*: per
 layout, the mean over its seeds; the supportive effect is the paired per-layout difference.
 
-**Tests** (supportive variant - task-oriented, per scenario, human model and metric):
+**Tests** (each variant - a baseline robot, per scenario, human model and metric; the
+baselines are ``task-oriented`` and, when the experiment names one, its ``reference`` robot,
+e.g. the paper's heuristic in the ``planners`` experiment; each test names its ``baseline``):
 
 * unit = run: Mann-Whitney U (two-sided) and the rank-biserial correlation
   ``2U / (n1 n2) - 1`` (positive: the supportive variant is larger); the 95% interval of the
@@ -41,9 +43,27 @@ def scenario_of(layout: str) -> str:
     return f"random:{m.group(1)}" if m else layout
 
 
-def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int = 0) -> dict:
-    """The summary dict (the content of ``summary.json``; see the module docstring)."""
+def summarize(
+    df,
+    paper: dict | None = None,
+    meta: dict | None = None,
+    seed: int = 0,
+    reference: str | None = None,
+    metrics: tuple[str, ...] = METRICS,
+) -> dict:
+    """The summary dict (the content of ``summary.json``; see the module docstring).
+
+    Args:
+        df: the results table.
+        paper: the paper's values by (scenario, robot).
+        meta: added to ``summary["meta"]``.
+        seed: seeds the bootstrap.
+        reference: a second baseline robot every other robot is also paired against.
+        metrics: the metrics summarised and tested (``task_time_s`` and ``safety_stops`` are
+            the paper's and are always included).
+    """
     paper = paper or {}
+    metrics = tuple(dict.fromkeys((*METRICS, *metrics)))
     df = df.assign(scenario=[scenario_of(x) for x in df["layout"]])
     if "setting" not in df.columns:
         df = df.assign(setting="")
@@ -73,7 +93,7 @@ def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int
             "human": hum,
             "unit": unit,
         }
-        for m in METRICS:
+        for m in metrics:
             vals = _unit_values(sub, m, unit)
             entry[m] = {
                 "mean": float(vals.mean()),
@@ -90,26 +110,36 @@ def summarize(df, paper: dict | None = None, meta: dict | None = None, seed: int
             }
         out["conditions"][key] = entry
     rng = np.random.default_rng(seed)
+    baselines = list(dict.fromkeys([BASELINE] + ([reference] if reference else [])))
+    out["meta"]["baselines"] = baselines
     for (setting, scen, hum), sub in df.groupby(["setting", "scenario", "human"], sort=False):
         robots = list(dict.fromkeys(sub["robot"]))
-        if BASELINE not in robots:
-            continue
-        base = sub[sub["robot"] == BASELINE]
-        for rob in robots:
-            if rob == BASELINE:
+        for baseline in baselines:
+            if baseline not in robots:
                 continue
-            other = sub[sub["robot"] == rob]
-            for m in METRICS:
-                test = (
-                    _paired_layout_test(base, other, m, rng)
-                    if scen.startswith("random:")
-                    else _run_test(base[m].to_numpy(float), other[m].to_numpy(float), rng)
-                )
-                out["tests"].append(
-                    {"setting": setting, "scenario": scen, "human": hum, "robot": rob, "metric": m}
-                    | test
-                )
-    out["effects"] = paper_effects(out["tests"], df)
+            base = sub[sub["robot"] == baseline]
+            for rob in robots:
+                if rob in baselines[: baselines.index(baseline) + 1]:
+                    continue
+                other = sub[sub["robot"] == rob]
+                for m in metrics:
+                    test = (
+                        _paired_layout_test(base, other, m, rng)
+                        if scen.startswith("random:")
+                        else _run_test(base[m].to_numpy(float), other[m].to_numpy(float), rng)
+                    )
+                    out["tests"].append(
+                        {
+                            "setting": setting,
+                            "scenario": scen,
+                            "human": hum,
+                            "baseline": baseline,
+                            "robot": rob,
+                            "metric": m,
+                        }
+                        | test
+                    )
+    out["effects"] = paper_effects([t for t in out["tests"] if t["baseline"] == BASELINE], df)
     return out
 
 
@@ -132,14 +162,14 @@ def _bootstrap_ci(data: tuple, stat, rng) -> list[float]:
 
 
 def _run_test(x: np.ndarray, y: np.ndarray, rng) -> dict:
-    """Supportive ``y`` vs task-oriented ``x``, unit = run (see the module docstring)."""
+    """A variant ``y`` vs a baseline ``x``, unit = run (see the module docstring)."""
     from scipy.stats import mannwhitneyu, wilcoxon
 
     det_x, det_y = bool(np.all(x == x[0])), bool(np.all(y == y[0]))
     d = {
         "unit": "run",
         "n": [int(len(x)), int(len(y))],
-        "deterministic": {"task-oriented": det_x, "variant": det_y},
+        "deterministic": {"baseline": det_x, "variant": det_y},
         "diff_mean": float(y.mean() - x.mean()),
         "ci95": _bootstrap_ci((x, y), lambda a, b: np.mean(b) - np.mean(a), rng),
     }
@@ -337,17 +367,19 @@ def markdown(summary: dict) -> str:
             f"{fmt('task_time_s', p)} | {fmt('safety_stops', c)} | {fmt('safety_stops', p)} | "
             f"{c['n']} ({c['unit']}s) |"
         )
-    if summary["tests"]:
+    baselines = list(dict.fromkeys(t.get("baseline", BASELINE) for t in summary["tests"]))
+    for baseline in baselines:
+        tests = [t for t in summary["tests"] if t.get("baseline", BASELINE) == baseline]
         lines += [
             "",
-            "Supportive variant - task-oriented:",
+            f"Each variant - {baseline}:",
             "",
             ("| Setting " if with_setting else "")
             + "| Scenario | Human | Robot | Metric | Difference (mean) | 95% CI | Test | p | "
             "Layouts lower |",
             ("|---" if with_setting else "") + "|---|---|---|---|---|---|---|---|---|",
         ]
-        for t in summary["tests"]:
+        for t in tests:
             lo, hi = t["ci95"]
             ci = "-" if lo is None else f"[{lo:+.2f}, {hi:+.2f}]"
             p = "-" if t.get("p") is None else f"{t['p']:.3g}"

@@ -12,8 +12,14 @@ from sharedtable.policies.base import (
     make_robot_policy,
 )
 from sharedtable.policies.human import ClosestFirstHuman
+from sharedtable.policies.planned import PlannedRobot  # registers 'planned'
 from sharedtable.policies.robot import SupportiveRobot, TaskOrientedRobot, build_plan
-from sharedtable.policies.planned import PlannedRobot  # noqa: E402 (registers 'planned')
+
+ROBOT_POLICIES.register_lazy(
+    "learned",
+    "sharedtable.env.learned:LearnedRobot",
+    help="a MaskablePPO policy trained on RobotEnv (extras env, learn)",
+)
 
 __all__ = [
     "HUMAN_POLICIES",

@@ -1,0 +1,118 @@
+"""The planned robot: feasible, deterministic for a seed and an expansion budget, anytime, and
+supportive only when interference has a cost."""
+
+import numpy as np
+import pytest
+
+from sharedtable.actions import IDLE, is_feasible
+from sharedtable.board import Owner
+from sharedtable.conflicts import ConflictModel
+from sharedtable.errors import SharedTableError
+from sharedtable.game import transition
+from sharedtable.layout import load_layout
+from sharedtable.policies import ROBOT_POLICIES, make_human_policy, make_robot_policy
+from sharedtable.policies.time_model import TimeParams
+from sharedtable.sim.config import SimConfig
+
+LAYOUTS = ("fig2", "easy", "hard", "random-1-0", "random-1-3", "random-1-7")
+
+
+def _play(layout, options, seed, human="stochastic"):
+    """One symbolic episode; every robot action with the search's statistics."""
+    lay = load_layout(layout)
+    model = ConflictModel.for_layout(lay)
+    robot = make_robot_policy("planned", model, options)
+    person = make_human_policy(human, model)
+    state = lay.state
+    robot.reset(state)
+    person.reset(state)
+    rng = np.random.default_rng(seed)
+    actions = []
+    for _ in range(60):
+        if state.done():
+            break
+        ra = robot.act(state, rng) if not state.done(Owner.ROBOT) else IDLE
+        if not state.done(Owner.ROBOT):
+            assert is_feasible(state, ra, Owner.ROBOT), ra
+            actions.append((ra, robot.stats.expansions, robot.stats.depth))
+        ha = person.act(state, rng) if not state.done(Owner.HUMAN) else IDLE
+        state, _ = transition(state, ra, ha, model)
+    assert state.done()
+    return actions
+
+
+def test_registered_with_options():
+    assert "planned" in ROBOT_POLICIES
+    opts = ROBOT_POLICIES.get("planned").Options
+    assert opts().interference_weight > 0
+    with pytest.raises(SharedTableError, match="human"):
+        make_robot_policy("planned", ConflictModel.for_layout(load_layout("fig2")), {"human": "x"})
+    with pytest.raises(SharedTableError, match="interference"):
+        make_robot_policy(
+            "planned", ConflictModel.for_layout(load_layout("fig2")), {"interference": "x"}
+        )
+
+
+def test_time_model_defaults_are_the_simulators():
+    t, s = TimeParams(), SimConfig()
+    assert t.robot_joint_speed_rad_s == s.robot_joint_speed_rad_s
+    assert t.human_joint_speed_rad_s == s.human_joint_speed_rad_s
+    assert (t.grasp_dwell_s, t.release_dwell_s) == (s.grasp_dwell_s, s.release_dwell_s)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_feasible_and_deterministic(layout):
+    opts = {"budget_expansions": 40, "horizon": 3}
+    first = _play(layout, opts, seed=3)
+    again = _play(layout, opts, seed=3)
+    assert first == again
+    assert all(n <= 40 for _, n, _ in first)
+
+
+def test_seed_matters_with_the_stochastic_human():
+    runs = {tuple(a for a, _, _ in _play("hard", {}, seed=s)) for s in range(6)}
+    assert len(runs) > 1
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_no_supportive_action_without_interference_cost(layout):
+    for seed in range(3):
+        kinds = {a.kind for a, _, _ in _play(layout, {"interference_weight": 0.0}, seed)}
+        assert kinds == {"task"}
+
+
+def test_supportive_actions_when_interference_is_costly():
+    """The previous test is not vacuous: with a high weight the robot does move human blocks."""
+    n = sum(
+        a.kind == "supportive"
+        for layout in ("easy", "hard")
+        for seed in range(3)
+        for a, _, _ in _play(layout, {"interference_weight": 20.0}, seed)
+    )
+    assert n > 0
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_budget_of_one_expansion_returns_a_feasible_action(layout):
+    actions = _play(layout, {"budget_expansions": 1, "horizon": 3}, seed=1)
+    assert actions and all(n == 1 for _, n, _ in actions)
+    assert any(d == 1 for _, _, d in actions)  # the root alone: its own best at depth 1
+
+
+def test_deeper_search_with_more_budget():
+    small = _play("hard", {"budget_expansions": 1, "horizon": 3}, seed=0)
+    large = _play("hard", {"budget_expansions": 10_000, "horizon": 3}, seed=0)
+    assert small[0][2] == 1 and large[0][2] == 3  # the first decision (a full board)
+
+
+def test_wall_clock_budget_returns_an_action():
+    actions = _play("easy", {"budget_s": 0.001, "budget_expansions": None}, seed=0)
+    assert actions
+
+
+def test_in_the_simulator():
+    from sharedtable.sim.world import simulate_episode
+
+    _, ep = simulate_episode(load_layout("hard"), "planned", "stochastic", "exact", 0)
+    m = ep.metrics
+    assert m.all_placed and not m.failed and m.collisions == 0
