@@ -15,9 +15,13 @@ plan. The expected cost of a plan, per sampled human behaviour, is::
 * *expected stops*: the interference model's prediction for each turn's pair of actions
   (:mod:`sharedtable.policies.interference`, ``surrogate`` by default);
 * beyond the horizon (a *leaf*), the robot's remaining blocks cost their actions from rest,
-  the team the longer of both agents' remaining work, and the interference to go is the mean
-  over random pairings of the remaining robot and human blocks,
-  ``future_weight * sum_{b, h} stops(b, h) / max(n_robot, n_human)``.
+  the team the longer of both agents' remaining work, and the interference to go is
+  ``future_weight`` times, with ``future="random-pairing"`` (default), the mean over random
+  pairings of the remaining robot and human blocks,
+  ``sum_{b, h} stops(b, h) / max(n_robot, n_human)``, or with ``"greedy-pairing"`` the stops
+  of pairing the human's remaining blocks, nearest first (its closest-first habit), each with
+  the robot's remaining block that interferes least with it (worse on the tuning set:
+  ``docs/planners.md``).
 
 Turns follow the kernel's rule (:func:`~sharedtable.kernel.turn.resolve_turn`): when both name
 the same block (a supportive move of the block the human takes), the robot yields and idles.
@@ -41,7 +45,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -62,7 +66,7 @@ class PlannedOptions(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     interference_weight: float = Field(
-        6.0, ge=0, le=1000, description="cost of one expected safety stop [s] (tuned)"
+        6.5, ge=0, le=1000, description="cost of one expected safety stop [s] (tuned)"
     )
     team_time_weight: float = Field(
         0.0, ge=0, le=100, description="weight of the team's time beside the robot's"
@@ -76,8 +80,11 @@ class PlannedOptions(BaseModel):
     )
     human: str = Field("stochastic", description="the human model (a registered human policy)")
     human_options: dict[str, Any] = Field(default_factory=dict, description="its options")
-    human_samples: int = Field(4, ge=1, le=256, description="human samples per searched board")
+    human_samples: int = Field(8, ge=1, le=256, description="human samples per searched board")
     interference: str = Field("surrogate", description="the interference model (registered)")
+    future: Literal["greedy-pairing", "random-pairing"] = Field(
+        "random-pairing", description="how the interference beyond the horizon is estimated"
+    )
     future_weight: float = Field(
         1.0, ge=0, le=10, description="weight of the interference beyond the horizon"
     )
@@ -342,12 +349,34 @@ class PlannedRobot:
             human_s = sum(t.human_action_s(locs[i], dest[i]) for i in humans)
             cost += o.team_time_weight * max(robot_s, human_s)
         if o.interference_weight and o.future_weight and robots and humans:
-            stops = self.interference.stops
-            s = sum(
-                stops(locs[i], dest[i], locs[j], dest[j]) for i in robots for j in humans
-            ) / max(len(robots), len(humans))
-            cost += o.interference_weight * o.future_weight * s
+            cost += (
+                o.interference_weight * o.future_weight * self._future_stops(locs, robots, humans)
+            )
         return cost
+
+    def _future_stops(self, locs: tuple[int, ...], robots: list[int], humans: list[int]) -> float:
+        """Expected stops beyond the horizon (``future`` option; see the module docstring)."""
+        stops = self.interference.stops
+        dest = self._dest
+        if self.options.future == "random-pairing":  # the default
+            total = sum(stops(locs[i], dest[i], locs[j], dest[j]) for i in robots for j in humans)
+            return total / max(len(robots), len(humans))
+        # greedy-pairing: the human takes its blocks nearest first; each turn the robot takes
+        # the remaining block that interferes least with that reach.
+        order = sorted(humans, key=lambda j: (self._reach_of(locs[j]), locs[j]))
+        left = list(robots)
+        total = 0.0
+        for j in order:
+            if not left:
+                break
+            best = min(left, key=lambda i: (stops(locs[i], dest[i], locs[j], dest[j]), i))
+            total += stops(locs[best], dest[best], locs[j], dest[j])
+            left.remove(best)
+        return total
+
+    def _reach_of(self, loc: int) -> float:
+        """[m] from the human's base to a location index (a slot: 0, it is placed)."""
+        return self._human_reach[loc] if 0 <= loc < self._n_cells else 0.0
 
     # ---------------------------------------------------------------- actions
     def _moves(self, locs: tuple[int, ...], level: int) -> list[_Move]:
