@@ -62,5 +62,7 @@ def test_summary_pairs_against_the_reference():
     assert ("supportive", "supportive", "safety_stops") not in tests
     assert s["conditions"]["random:2/planned"]["robot_time_s"]["mean"] == pytest.approx(19.75)
     # The paper's effects are still checked against the task-oriented robot.
+    claims = [e["claim"] for e in s["effects"]]
+    assert len(claims) == len(set(claims))  # an extra metric adds no paper claim
     sup = [e for e in s["effects"] if e["claim"].startswith("supportive slower")]
     assert sup and sup[0]["detail"]["diff_mean"] == pytest.approx(4.0)

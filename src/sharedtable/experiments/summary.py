@@ -238,7 +238,7 @@ def paper_effects(tests: list[dict], df) -> list[dict]:
     eff = []
     by = {(t["setting"], t["scenario"], t["human"], t["robot"], t["metric"]): t for t in tests}
     for setting, scen, hum, rob, m in list(by):
-        if rob != "supportive":
+        if rob != "supportive" or m not in METRICS:  # the paper's claims are about these
             continue
         t = by[(setting, scen, hum, rob, m)]
         if m == "task_time_s":
