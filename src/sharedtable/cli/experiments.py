@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from sharedtable.cli import app
-from sharedtable.cli.options import JsonOpt, SetOpt, out_option
+from sharedtable.cli.options import ExecutorOpt, JsonOpt, SchedulerOpt, SetOpt, out_option
 from sharedtable.datafiles import builtin
 
 
@@ -27,6 +27,8 @@ def reproduce(
     jobs: Annotated[
         int, typer.Option(min=0, metavar="N", help="worker processes (0: all cores)")
     ] = 0,
+    executor: ExecutorOpt = "process",
+    scheduler: SchedulerOpt = None,
     out: Annotated[Path, out_option("output folder", metavar="FOLDER")] = Path("results"),
     experiment: Annotated[
         str,
@@ -70,7 +72,9 @@ def reproduce(
     )
     exp.check_layouts()  # every bad input is refused before anything is written
     out = output_dir(out)
-    report = run_experiment(exp, out, jobs=jobs, progress=not as_json)
+    report = run_experiment(
+        exp, out, jobs=jobs, progress=not as_json, executor=executor, scheduler=scheduler
+    )
     df = report.results
     meta = {
         "experiment": exp.name,
@@ -80,8 +84,11 @@ def reproduce(
         "runs_executed_now": report.executed,
         "runs_reused": report.reused,
         "workers": report.jobs,
+        "executor": report.executor,
     }
-    summary = summarize(df, exp.paper_values(), meta)
+    summary = summarize(
+        df, exp.paper_values(), meta, reference=exp.spec.reference, metrics=tuple(exp.spec.metrics)
+    )
     write_text(out / "summary.json", to_json(summary, indent=2) + "\n")
     md = markdown(summary)
     write_text(out / "summary.md", f"# {exp.name}: reproduction of Table I\n\n{md}")

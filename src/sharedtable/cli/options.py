@@ -1,8 +1,8 @@
 """The CLI's shared options, declared once (``Annotated`` typer options).
 
-Choices come from the registries (``--robot``, ``--human``, ``--planner``), so ``--help`` lists
-the real ones and an unknown name is one ``error:`` line listing them. Every command uses these
-instead of declaring its own.
+Choices come from the registries (``--robot``, ``--human``, ``--planner``, ``--executor``), so
+``--help`` lists the real ones and an unknown name is one ``error:`` line listing them. Every
+command uses these instead of declaring its own.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from typing import Annotated
 
 import typer
 
+from sharedtable.experiments.executors import EXECUTORS
 from sharedtable.layout import LAYOUTS
 from sharedtable.policies import HUMAN_POLICIES, ROBOT_POLICIES
 from sharedtable.registry import Registry
@@ -48,6 +49,17 @@ def registry_option(flag: str, metavar: str, what: str, registry: Registry):
 RobotOpt = Annotated[str, registry_option("--robot", "POLICY", "robot policy", ROBOT_POLICIES)]
 HumanOpt = Annotated[str, registry_option("--human", "MODEL", "simulated human", HUMAN_POLICIES)]
 PlannerOpt = Annotated[str, registry_option("--planner", "PLANNER", "motion planner", PLANNERS)]
+ExecutorOpt = Annotated[
+    str, registry_option("--executor", "NAME", "where an experiment's runs execute", EXECUTORS)
+]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="an existing Dask scheduler (tcp://host:8786) instead of a local cluster",
+    ),
+]
 SeedOpt = Annotated[int, typer.Option("--seed", min=0, metavar="N", help="random seed (>= 0)")]
 SetOpt = Annotated[
     list[str],
