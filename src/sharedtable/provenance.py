@@ -16,8 +16,9 @@ from typing import Any
 
 from sharedtable import __version__
 
-# The parts of the package whose code decides a simulated run's outcome.
-RESULT_CODE = ("", "kernel", "policies", "sim", "sim/planning")
+# The parts of the package whose code (and shipped models) decide a simulated run's outcome.
+RESULT_CODE = ("", "kernel", "policies", "sim", "sim/planning", "env")
+RESULT_DATA = ("data/models",)
 
 
 @functools.cache
@@ -30,7 +31,27 @@ def code_fingerprint() -> str:
         for f in sorted((p for p in folder.iterdir() if p.name.endswith(".py")), key=str):
             h.update(f"{sub}/{f.name}\0".encode())
             h.update(f.read_bytes())
+    for sub in RESULT_DATA:
+        folder = root.joinpath(sub)
+        for f in (
+            sorted((p for p in folder.iterdir() if p.is_file()), key=str) if folder.is_dir() else []
+        ):
+            h.update(f"{sub}/{f.name}\0".encode())
+            h.update(f.read_bytes())
     return h.hexdigest()[:16]
+
+
+def file_digests(options: dict) -> dict[str, str]:
+    """SHA-256 (16 hex digits) of every existing file named by an option ending in ``_path``
+    (the convention for the files a policy reads, e.g. a learned model): part of a run's
+    identity, so a retrained model at the same path is not mistaken for the old one."""
+    from pathlib import Path
+
+    out = {}
+    for key, value in sorted(options.items()):
+        if key.endswith("_path") and isinstance(value, str) and Path(value).is_file():
+            out[key] = hashlib.sha256(Path(value).read_bytes()).hexdigest()[:16]
+    return out
 
 
 def digest(obj: Any, n: int = 16) -> str:

@@ -443,3 +443,20 @@ def test_reproduce_writes_pictures_for_a_custom_experiment(tmp_path, capsys):
         assert (out / name).stat().st_size > 0, name
     df = read_results(out / "results.parquet")
     assert df["sim_max_episode_s"].tolist() == [30.0]
+
+
+def test_a_file_named_by_a_path_option_is_part_of_the_run_identity(tmp_path):
+    """A retrained model at the same path must not reuse the old model's rows (issue 16)."""
+    from sharedtable.experiments.spec import Agent
+
+    model = tmp_path / "model.zip"
+    model.write_bytes(b"one")
+    agent = Agent("learned", "learned", {"model_path": str(model)})
+    first = agent.identity()
+    model.write_bytes(b"two")
+    assert agent.identity() != first
+    assert Agent("x", "supportive", {"target": "closest"}).identity().keys() == {
+        "name",
+        "policy",
+        "options",
+    }

@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from sharedtable import datafiles
 from sharedtable.errors import SharedTableError
-from sharedtable.provenance import digest, version_stamp
+from sharedtable.provenance import digest, file_digests, version_stamp
 from sharedtable.sim.config import SimConfig, make_config
 
 MAX_RUNS = 1_000_000  # runs per experiment: refused above, before anything is allocated
@@ -126,7 +126,10 @@ class Agent:
     options: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
 
     def identity(self) -> dict:
-        return {"name": self.name, "policy": self.policy, "options": self.options}
+        """The agent's part of a run's identity (files named by ``*_path`` options by content)."""
+        ident = {"name": self.name, "policy": self.policy, "options": self.options}
+        files = file_digests(self.options)
+        return ident | {"files": files} if files else ident
 
 
 def _cached_layout(name: str):
