@@ -316,3 +316,21 @@ def test_synthetic_camera_and_perception_measure_the_glove_to_the_ur5(hard):
     assert np.isfinite(frame.truth.arm_distance_m)
     assert abs(obs.arm.distance_m - frame.truth.arm_distance_m) < 0.01
     run_to_idle(robot, clock)
+
+
+def test_synthetic_frames_are_a_video_one_light_fresh_noise(hard):
+    g = hard.geometry
+    from sharedtable.board import Slot
+
+    board = hard.state.moved("H1", Slot(1))
+    cam = SyntheticCamera(lambda: TableSnapshot(board), g, np.random.default_rng(2))
+    a, b = cam.read(), cam.read()
+    diff = a.image.astype(int) - b.image.astype(int)
+    assert 0.5 < np.abs(diff).mean() < 8.0  # the same picture, different sensor noise
+    assert abs(diff.mean()) < 0.2  # no change of lighting between frames
+    empty = cam.empty_image()
+    assert np.abs(empty.astype(int) - a.image.astype(int)).mean() < 20  # one light
+    # A block in its slot (beside the grid) is drawn and fully visible.
+    (h1,) = [t for t in a.truth.blocks if t["id"] == "H1"]
+    assert h1["cell"] is None and h1["visible"] == 1.0
+    assert h1["xy"] == pytest.approx(tuple(g.location_xy(Slot(1))), abs=0.004)

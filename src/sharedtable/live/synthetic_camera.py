@@ -1,7 +1,9 @@
 """The synthetic camera source: the project's synthetic camera rendering a simulated table.
 
 The table to render comes from a provider called once per frame (a simulated table drives
-the camera); see :class:`SyntheticCamera`. Part of :mod:`sharedtable.live.cameras`.
+the camera); see :class:`SyntheticCamera`. Frames are a video of one table under one light
+(:class:`~sharedtable.live.video_render.VideoRenderer`: the lighting is drawn once per camera,
+the noise per frame). Part of :mod:`sharedtable.live.cameras`.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sharedtable.board import BoardState, Cell
+from sharedtable.board import BoardState
 from sharedtable.errors import SharedTableError
 from sharedtable.geometry import TableGeometry
 from sharedtable.live.cameras import DEFAULT_FPS, Frame, _Source, check_fps, check_resolution
@@ -27,8 +29,8 @@ class TableSnapshot:
     """What a simulated table looks like now (what the synthetic camera renders).
 
     Attributes:
-        board: the blocks; blocks in a cell are drawn there, blocks in a slot are not (the
-            slots lie off the grid).
+        board: the blocks, drawn in their cells and slots (the slots lie beside the grid, in
+            the camera's view).
         human_q: [rad] the planar human arm's joint angles (the glove follows it), or None
             (no arm in view).
         robot_q: [rad] the planar robot arm's joint angles; None = at rest.
@@ -60,6 +62,8 @@ class SyntheticCamera(_Source):
         max_frames: end the stream after this many frames (None: endless).
         jitter_cells: each block sits up to this fraction of a cell off its cell centre, and
             turned up to 0.1 rad, drawn once per block and location (blocks do not shake).
+        glove_radius_m: [m] half the width of the gloved arm (the simulated table uses its
+            planar human arm's radius, so that the glove's clearance is the arms' clearance).
     """
 
     name = "synthetic"
@@ -76,6 +80,7 @@ class SyntheticCamera(_Source):
         options: RenderOptions | None = None,
         max_frames: int | None = None,
         jitter_cells: float = 0.04,
+        glove_radius_m: float = 0.03,
     ) -> None:
         from sharedtable.perception.synthetic import CameraPose, RenderOptions
 
@@ -93,8 +98,12 @@ class SyntheticCamera(_Source):
         self.camera = camera
         self._resolution = size
         self.options = options or RenderOptions()
+        from sharedtable.live.video_render import VideoRenderer
+
+        self.renderer = VideoRenderer(camera, geometry, rng, self.options)
         self.max_frames = max_frames
         self.jitter_cells = jitter_cells
+        self.glove_radius_m = glove_radius_m
         self._jitter: dict[tuple[str, str], tuple[float, float, float]] = {}
         self._index = 0
 
@@ -112,9 +121,9 @@ class SyntheticCamera(_Source):
 
     def empty_image(self) -> np.ndarray:
         """The empty table seen by this camera (to calibrate the pipeline on)."""
-        from sharedtable.perception.synthetic import render_empty
+        from sharedtable.perception.synthetic import Scene
 
-        return render_empty(self.camera, self.geometry, self.rng, self.options)[0]
+        return self.renderer.render(Scene())[0]
 
     def scene(self, snap: TableSnapshot):
         """The renderer's :class:`~sharedtable.perception.synthetic.Scene` of a snapshot."""
@@ -124,15 +133,13 @@ class SyntheticCamera(_Source):
         cs = self.geometry.cell_size
         for b in snap.board.blocks:
             carried = snap.carried.get(b.id)
-            if carried is None and not isinstance(b.location, Cell):
-                continue
             key = (b.id, str(b.location) if carried is None else "carried")
             if key not in self._jitter:
                 dx, dy = self.rng.uniform(-self.jitter_cells, self.jitter_cells, 2) * cs
                 self._jitter[key] = (float(dx), float(dy), float(self.rng.uniform(-0.1, 0.1)))
             dx, dy, ang = self._jitter[key]
             if carried is None:
-                xy = self.geometry.cell_xy(b.location) + (dx, dy)
+                xy = self.geometry.location_xy(b.location) + (dx, dy)
             else:
                 xy = np.asarray(carried, float)
             blocks.append(SceneBlock(b.id, b.owner, (float(xy[0]), float(xy[1])), ang, 0.75 * cs))
@@ -141,15 +148,14 @@ class SyntheticCamera(_Source):
             human_q=snap.human_q,
             robot_q=snap.robot_q,
             robot_capsules=snap.robot_capsules,
+            glove_radius=self.glove_radius_m,
         )
 
     def read(self) -> Frame | None:
-        from sharedtable.perception.synthetic import render
-
         if self.max_frames is not None and self._index >= self.max_frames:
             return None
         scene = self.scene(self.provider())
-        image, truth = render(scene, self.camera, self.geometry, self.rng, self.options)
+        image, truth = self.renderer.render(scene)
         frame = Frame(image, self._index, self._index / self._fps, truth)
         self._index += 1
         return frame
