@@ -1,0 +1,177 @@
+"""The live loop's robot at the level of the game's actions, over any robot backend.
+
+The live engine hands the robot one pick-and-place :class:`~sharedtable.actions.Action` per
+turn and watches it through :class:`ArmStatus`; the safety path stops and resumes it. Two
+implementations:
+
+* :class:`PrimitiveArm`: any :class:`~sharedtable.robots.base.RobotBackend` (``ur5-kinematic``,
+  ``ur-rtde``), driving the paper's primitives ``move_to(source), grasp(), move_to(target),
+  release()`` one after the other (:func:`~sharedtable.robots.base.action_primitives`). Before
+  the grasp it asks the engine whether the block is still there (the person may have taken it:
+  the robot then gives the action up, as the turn rule's robot yields on contention). After the
+  release the tool stays at hover height over the target until the next action (the paper's
+  primitive ends "back up"); :meth:`PrimitiveArm.reset` sends it home.
+* :class:`~sharedtable.live.sim_arm.SimArm` (the ``sim`` backend): the planar simulator's robot,
+  which executes whole actions (an *action-level* adapter: the planar world plans a reach and a
+  carry as single joint-space motions, so the primitive-level interface does not fit it).
+
+Times are on the shared clock [s] (the engine subtracts the trial's start).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from sharedtable.actions import Action
+from sharedtable.board import Location
+from sharedtable.perception.arm import RobotCapsules
+from sharedtable.robots.base import (
+    Primitive,
+    RobotBackend,
+    RobotState,
+    action_primitives,
+    start,
+)
+
+GraspCheck = Callable[[], bool]  # True while the action's block is still at its source
+
+
+@dataclass(frozen=True)
+class ArmStatus:
+    """The robot's progress on its current action, as of one poll.
+
+    Attributes:
+        busy: the action (or the homing) is still running.
+        stopped: halted by the safety path.
+        released_s: [s] clock time at which the action's block was released (None before).
+        yielded: the action was given up without moving its block (the block was taken, or
+            the turn rule made the robot yield).
+        t_s: [s] the clock at this poll.
+    """
+
+    busy: bool
+    stopped: bool
+    released_s: float | None
+    yielded: bool
+    t_s: float
+
+
+@runtime_checkable
+class LiveArm(Protocol):
+    """What the live engine needs of a robot."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Start moving to the rest pose (the engine polls until it is no longer busy)."""
+        ...
+
+    def start(self, action: Action, check: GraspCheck | None = None) -> None:
+        """Start the turn's action (idle: nothing to do); ``check`` is asked before the grasp."""
+        ...
+
+    def cancel(self) -> None:
+        """Give the action up if its block is not yet grasped (the person took it)."""
+        ...
+
+    def poll(self) -> ArmStatus:
+        """Advance to the clock's now and report."""
+        ...
+
+    def stop(self) -> None:
+        """Halt now (safety stop); idempotent."""
+        ...
+
+    def resume(self) -> None:
+        """Continue after a stop; no-op unless stopped."""
+        ...
+
+    def planar_capsules(self) -> RobotCapsules:
+        """The arm on the table plane: segments (K, 2, 2) [m], radii (K,) [m]."""
+        ...
+
+    def close(self) -> None:
+        """Release the robot (idempotent)."""
+        ...
+
+
+class PrimitiveArm:
+    """A :class:`LiveArm` over a primitive-level robot backend (see the module docstring).
+
+    Args:
+        backend: the robot backend (it owns the clock).
+    """
+
+    def __init__(self, backend: RobotBackend) -> None:
+        self.backend = backend
+        self.name = backend.name
+        self._queue: list[tuple[Primitive, Location | None]] = []
+        self._running: Primitive | None = None
+        self._check: GraspCheck | None = None
+        self._halted = False
+        self._released_s: float | None = None
+        self._yielded = False
+        self._grasped = False
+
+    def reset(self) -> None:
+        self._queue = [(Primitive.HOME, None)]
+        self._released_s = None
+        self._yielded = False
+
+    def start(self, action: Action, check: GraspCheck | None = None) -> None:
+        self._queue += list(action_primitives(action))
+        self._check = check
+        self._released_s = None
+        self._yielded = False
+        self._grasped = False
+
+    def cancel(self) -> None:
+        if not self._grasped and any(p is Primitive.GRASP for p, _ in self._queue):
+            self._queue = []
+            self._yielded = True
+
+    def poll(self) -> ArmStatus:
+        state = self._finished(self.backend.poll())
+        while state.idle and not self._halted and self._queue:
+            primitive, location = self._queue[0]
+            if primitive is Primitive.GRASP and self._check is not None and not self._check():
+                self._queue = []  # the block is gone: give the action up
+                self._yielded = True
+                break
+            self._queue.pop(0)
+            start(self.backend, primitive, location)
+            self._running = primitive
+            self._grasped = self._grasped or primitive is Primitive.GRASP
+            state = self._finished(self.backend.poll())
+        return ArmStatus(
+            bool(self._queue) or not state.idle,
+            self._halted,
+            self._released_s,
+            self._yielded,
+            state.t_s,
+        )
+
+    def _finished(self, state: RobotState) -> RobotState:
+        """Note the end of the running primitive (the release's end is the action's)."""
+        if state.idle and self._running is not None:
+            if self._running is Primitive.RELEASE:
+                self._released_s = state.t_s
+            self._running = None
+        return state
+
+    def stop(self) -> None:
+        self._halted = True
+        self.backend.stop()
+
+    def resume(self) -> None:
+        if self._halted:
+            self._halted = False
+            self.backend.resume()
+
+    def planar_capsules(self) -> RobotCapsules:
+        return self.backend.planar_capsules()
+
+    def close(self) -> None:
+        self.backend.close()
