@@ -55,6 +55,11 @@ ENGINES.register_lazy(
 ENGINES.register_lazy(
     "sim", "sharedtable.sim.world:World", help="two planar 2-link arms, planners, safety stops"
 )
+ENGINES.register_lazy(
+    "live",
+    "sharedtable.live.engine:LiveEngine",
+    help="camera, perception, a robot backend and a person, on a clock (sharedtable live)",
+)
 
 
 def make_engine(name: str, layout, **options: Any) -> Engine:

@@ -1,0 +1,259 @@
+"""Assembling a live trial: camera, perception, arm, turn display and the live engine.
+
+* :func:`synthetic_rig`: the closed loop without hardware. A :class:`~sharedtable.live.
+  sim_table.SimTable` (the simulated person on the true board) is filmed by the synthetic
+  camera; the robot is the table's planar robot (``sim``) or a robot backend on the same clock
+  (``ur5-kinematic``, ``ur-rtde`` with ``dry_run``), whose arm the camera draws.
+* :func:`hardware_rig`: a live camera (OpenCV device) with its calibration, a person, and the
+  ``ur-rtde`` robot (or the ``ur5-kinematic`` model) in real time.
+
+:func:`run_trial` plays one trial on a rig through the kernel's
+:func:`~sharedtable.kernel.episode.run_episode` with a registered robot policy, its choices
+drawn from ``numpy.random.default_rng(seed)`` as in ``simulate``.
+
+Seeds of a synthetic rig (children of ``numpy.random.SeedSequence(seed)``): 0-2 the world's
+(``simulate``'s: policies, planners, the person's motion timing), 3 the person's choices, 4 the
+camera's rendering noise, 5 the frame loss.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sharedtable.board import Owner
+from sharedtable.errors import SharedTableError
+from sharedtable.kernel.engine import make_engine
+from sharedtable.kernel.episode import Episode, run_episode
+from sharedtable.layout import Layout
+from sharedtable.live.arm import LiveArm, PrimitiveArm
+from sharedtable.live.cameras import CameraSource
+from sharedtable.live.engine import LiveEngine
+from sharedtable.live.frame_log import FrameLog
+from sharedtable.live.pacing import FrameLoss, ManualPacer, NoPacer, RealTimePacer
+from sharedtable.live.sim_table import SimTable
+from sharedtable.robots.base import ManualClock, RobotBackend
+from sharedtable.sim.config import SimConfig
+
+CAMERA_STREAM, LOSS_STREAM = 4, 5
+BACKENDS = ("sim", "ur5-kinematic", "ur-rtde")
+EXTERNAL_TRIAL_S = 900.0  # [s] default time limit of a trial with a robot backend's arm
+
+
+@dataclass
+class LiveRig:
+    """The parts of one live trial (close it when done)."""
+
+    layout: Layout
+    engine: LiveEngine
+    arm: LiveArm
+    camera: CameraSource
+    table: SimTable | None = None
+    backend: RobotBackend | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def diagnostics(self) -> dict[str, Any]:
+        """The engine's figures, and the simulated table's when there is one."""
+        d = self.engine.diagnostics()
+        if self.table is not None:
+            d |= self.table.diagnostics()
+        return d
+
+    def close(self) -> None:
+        self.camera.close()
+        self.arm.close()
+
+
+def _child(seed: int, k: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(k + 1)[k])
+
+
+def make_robot_backend(
+    name: str, layout: Layout, clock, options: dict[str, Any] | None = None
+) -> RobotBackend:
+    """A registered robot backend on ``clock`` (``options``: placement, config, host, ...)."""
+    from sharedtable.robots import make_backend
+
+    return make_backend(name, layout.geometry, clock=clock, **(options or {}))
+
+
+def synthetic_rig(
+    layout: Layout,
+    *,
+    backend: str = "sim",
+    human: str = "stochastic",
+    human_options: dict | None = None,
+    seed: int = 0,
+    fps: float = 30.0,
+    resolution: tuple[int, int] | None = None,
+    config: SimConfig | None = None,
+    planner: str = "exact",
+    scan_delay_s: float | None = None,
+    frame_loss: float = 0.0,
+    stable_frames: int = 3,
+    realtime: bool = False,
+    backend_options: dict[str, Any] | None = None,
+    max_trial_s: float | None = None,
+    frame_log: FrameLog | None = None,
+    render_options=None,
+) -> LiveRig:
+    """The closed loop without hardware (see the module docstring).
+
+    Args:
+        layout: the board and table.
+        backend: ``sim`` (the planar robot) or a robot backend name.
+        human: the simulated person's registered human policy.
+        seed: see the module docstring.
+        fps: [1/s] the camera's rate (the safety path's and the board's).
+        resolution: [px] the camera's image size (default 640 x 480).
+        config: simulator parameters (the table's world; its stop and resume distances are
+            the live safety path's too).
+        scan_delay_s: [s] the scanning station's delay (None: no station).
+        frame_loss: probability of losing each frame (fault injection).
+        stable_frames: see :class:`~sharedtable.live.board_filter.BoardFilter`.
+        realtime: run on the monotonic clock at the camera's rate (default: faster than real
+            time on a manual clock).
+        backend_options: options of a robot backend (``placement``, ``config``, ``dry_run``).
+        max_trial_s: [s] the trial's time limit (default: the simulator's ``max_episode_s``
+            with ``sim``, 900 s with a robot backend).
+        frame_log: the per-frame log.
+        render_options: the synthetic camera's image degradations.
+    """
+    from sharedtable.live.observer import TableObserver
+    from sharedtable.live.sim_arm import SimArm
+    from sharedtable.live.synthetic_camera import SyntheticCamera
+    from sharedtable.perception.calibration import calibrate
+
+    if backend not in BACKENDS:
+        raise SharedTableError(f"unknown backend {backend!r}; choose from {', '.join(BACKENDS)}")
+    config = config or SimConfig()
+    clock = time.monotonic if realtime else ManualClock()
+    robot_backend = None
+    if backend == "sim":
+        limit = config.max_episode_s if max_trial_s is None else max_trial_s
+        config = config.with_overrides(max_episode_s=limit)
+        table = SimTable(
+            layout,
+            clock,
+            human=human,
+            human_options=human_options,
+            seed=seed,
+            config=config,
+            planner=planner,
+            scan_delay_s=scan_delay_s,
+        )
+        arm: LiveArm = SimArm(table)
+    else:
+        limit = EXTERNAL_TRIAL_S if max_trial_s is None else max_trial_s
+        config = config.with_overrides(max_episode_s=limit)
+        robot_backend = make_robot_backend(backend, layout, clock, backend_options)
+        table = SimTable(
+            layout,
+            clock,
+            human=human,
+            human_options=human_options,
+            seed=seed,
+            config=config,
+            planner=planner,
+            scan_delay_s=scan_delay_s,
+            external_robot=robot_backend,
+        )
+        arm = PrimitiveArm(robot_backend)
+    g = layout.geometry
+    camera = SyntheticCamera(
+        table.snapshot,
+        g,
+        _child(seed, CAMERA_STREAM),
+        fps=fps,
+        resolution=resolution,
+        options=render_options,
+        glove_radius_m=g.arm(Owner.HUMAN).radius,
+    )
+    observer = TableObserver(calibrate(camera.empty_image(), g), g)
+    pacer = RealTimePacer(fps) if realtime else ManualPacer(clock, fps)  # type: ignore[arg-type]
+    loss = FrameLoss(_child(seed, LOSS_STREAM), frame_loss) if frame_loss > 0 else None
+    engine = make_engine(
+        "live",
+        layout,
+        camera=camera,
+        arm=arm,
+        observer=observer,
+        display=table,
+        clock=clock,
+        pacer=pacer,
+        stop_distance_m=config.stop_distance_m,
+        resume_distance_m=config.resume_distance_m,
+        stable_frames=stable_frames,
+        max_trial_s=limit,
+        frame_loss=loss,
+        frame_log=frame_log,
+    )
+    return LiveRig(layout, engine, arm, camera, table, robot_backend, {"camera": "synthetic"})
+
+
+def hardware_rig(
+    layout: Layout,
+    *,
+    camera: CameraSource,
+    calibration,
+    backend: str,
+    backend_options: dict[str, Any] | None = None,
+    stable_frames: int = 3,
+    max_trial_s: float = EXTERNAL_TRIAL_S,
+    frame_log: FrameLog | None = None,
+    display=None,
+) -> LiveRig:
+    """A live camera and a robot backend in real time (the lab; see ``docs/live.md``).
+
+    Args:
+        camera: an opened live camera (its ``read`` waits for the next frame).
+        calibration: the camera's image-to-table calibration.
+        backend: ``ur-rtde`` (the real robot) or ``ur5-kinematic`` (the model).
+        backend_options: the backend's options (``host``, ``placement``, ``config``, ...).
+        display: the turn display (default: a line on the terminal per turn).
+    """
+    from sharedtable.live.observer import TableObserver
+    from sharedtable.live.station import TerminalDisplay
+
+    if backend == "sim":
+        raise SharedTableError(
+            "the sim backend is the simulated table's robot: use it with --camera synthetic"
+        )
+    robot_backend = make_robot_backend(backend, layout, time.monotonic, backend_options)
+    arm = PrimitiveArm(robot_backend)
+    g = layout.geometry
+    defaults = SimConfig()
+    engine = make_engine(
+        "live",
+        layout,
+        camera=camera,
+        arm=arm,
+        observer=TableObserver(calibration, g),
+        display=display or TerminalDisplay(),
+        clock=time.monotonic,
+        pacer=NoPacer(),
+        stop_distance_m=defaults.stop_distance_m,
+        resume_distance_m=defaults.resume_distance_m,
+        stable_frames=stable_frames,
+        max_trial_s=max_trial_s,
+        frame_log=frame_log,
+    )
+    return LiveRig(layout, engine, arm, camera, None, robot_backend, {"camera": camera.name})
+
+
+def run_trial(
+    rig: LiveRig,
+    robot: str,
+    seed: int = 0,
+    robot_options: dict | None = None,
+    on_turn=None,
+) -> Episode:
+    """Play one trial on ``rig`` with the registered robot policy ``robot``."""
+    from sharedtable.conflicts import ConflictModel
+    from sharedtable.policies import make_robot_policy
+
+    policy = make_robot_policy(robot, ConflictModel.for_layout(rig.layout), robot_options)
+    return run_episode(rig.engine, policy, None, np.random.default_rng(seed), on_turn=on_turn)

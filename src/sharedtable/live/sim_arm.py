@@ -1,0 +1,60 @@
+"""The ``sim`` robot backend: the planar simulator's robot as a :class:`~sharedtable.live.arm.
+LiveArm`.
+
+An **action-level** adapter, not a :class:`~sharedtable.robots.base.RobotBackend`: the planar
+world executes a whole pick-and-place action (its reach and its carry are each one planned
+joint-space motion, around the person's arm as it stands, with grasp and release dwells), so it
+cannot take the primitive-level ``move_to`` / ``grasp`` / ``release`` commands one by one.
+:meth:`SimArm.start` hands the action to the :class:`~sharedtable.live.sim_table.SimTable`,
+whose world starts it at the turn signal, together with the simulated person, under the kernel's
+turn rule (the robot yields on contention). :meth:`SimArm.stop` / :meth:`SimArm.resume` set the
+world's ``halt`` (:meth:`~sharedtable.sim.world.World.control_step`), so the perceived
+clearance, not the world's own monitor, decides whether the robot moves. It runs on the table's
+clock: in real time or faster (a ``ManualClock``).
+"""
+
+from __future__ import annotations
+
+from sharedtable.actions import Action
+from sharedtable.live.arm import ArmStatus, GraspCheck
+from sharedtable.live.sim_table import SimTable
+from sharedtable.perception.arm import RobotCapsules
+
+
+class SimArm:
+    """The planar robot of a :class:`SimTable` (see the module docstring)."""
+
+    name = "sim"
+
+    def __init__(self, table: SimTable) -> None:
+        if table.external is not None:
+            raise ValueError("this table's robot is an external backend")
+        self.table = table
+
+    def reset(self) -> None:
+        """The planar robot starts at rest: nothing to do."""
+
+    def start(self, action: Action, check: GraspCheck | None = None) -> None:
+        """The action starts at the next turn signal (the world's turn rule applies; ``check``
+        is not needed: the world knows whether the person took the block)."""
+        self.table.robot_action = action
+
+    def cancel(self) -> None:
+        """Nothing to do: the world's turn rule already made the robot yield."""
+
+    def poll(self) -> ArmStatus:
+        t = self.table
+        t.advance()
+        return ArmStatus(t.robot_busy(), t.halt, t.robot_release_s(), t.robot_yielded(), t.clock())
+
+    def stop(self) -> None:
+        self.table.halt = True
+
+    def resume(self) -> None:
+        self.table.halt = False
+
+    def planar_capsules(self) -> RobotCapsules:
+        return self.table.robot_capsules()
+
+    def close(self) -> None:
+        pass
