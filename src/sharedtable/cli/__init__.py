@@ -34,6 +34,7 @@ from sharedtable.cli import experiments as _experiments  # noqa: E402,F401
 from sharedtable.cli import viz as _viz  # noqa: E402,F401
 from sharedtable.cli import perception as _perception  # noqa: E402,F401
 from sharedtable.cli import robot as _robot  # noqa: E402,F401
+from sharedtable.cli import live as _live  # noqa: E402,F401
 from sharedtable.cli import study as _study  # noqa: E402,F401
 
 

@@ -1,0 +1,154 @@
+"""``sharedtable live``: bad input is one error line before anything moves; a trial prints the
+keys of ``simulate``, writes its frame log and the dry run's commands, and records into the
+study database."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cv2")
+pytest.importorskip("scipy")
+
+from sharedtable.cli import run  # noqa: E402
+
+BASE = ["live", "--layout", "fig2", "--robot", "task-oriented", "--camera", "synthetic"]
+
+
+def _error(capsys, argv) -> str:
+    assert run(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), captured.err
+    assert "Traceback" not in captured.err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--backend", "ur9"], "unknown backend 'ur9'"),
+        (["--backend", "ur-rtde"], "real robot needs a live camera"),
+        (["--backend", "ur-rtde", "--dry-run"], "needs --commands FILE"),
+        (["--backend", "sim", "--host", "10.0.0.2"], "are for the ur-rtde backend"),
+        (["--backend", "sim", "--calib", "c.json"], "--calib is for a device camera"),
+        (["--backend", "sim", "--drop-frames", "1.5"], "--drop-frames must be in [0, 1)"),
+        (["--backend", "sim", "--scan-delay", "-1"], "--scan-delay must be in 0..60 s"),
+        (["--backend", "sim", "--max-time", "0"], "--max-time must be in (0, 3600]"),
+        (["--backend", "sim", "--participant", "ABC"], "go with --db"),
+        (["--backend", "sim", "--db", "x.db"], "needs --participant"),
+        (["--backend", "sim", "--fps", "0"], "frame rate must be in"),
+        (["--backend", "sim", "--resolution", "20x10"], "resolution 20x10 px out of range"),
+    ],
+)
+def test_bad_input_is_one_error_line(capsys, extra, message):
+    assert message in _error(capsys, BASE + extra)
+
+
+def test_cameras_that_are_not_a_live_table_are_refused(capsys, tmp_path):
+    video = tmp_path / "clip.avi"
+    video.write_bytes(b"not really a video")
+    argv = ["live", "--layout", "fig2", "--robot", "supportive", "--backend", "sim"]
+    assert "not a video" in _error(capsys, argv + ["--camera", str(video)])
+    assert "needs --calib" in _error(capsys, argv + ["--camera", "0"])
+    calib = tmp_path / "calib.json"
+    calib.write_text("{}")
+    msg = _error(capsys, argv + ["--camera", "device:0", "--calib", str(calib)])
+    assert "sim backend is the simulated table's" in msg
+
+
+def test_outputs_and_the_database_are_checked_before_the_trial(capsys, tmp_path):
+    log = tmp_path / "frames.jsonl"
+    log.write_text("old")
+    argv = BASE + ["--backend", "sim"]
+    assert "exists; pass --force" in _error(capsys, argv + ["--log", str(log)])
+    assert log.read_text() == "old"
+    assert "folder" in _error(capsys, argv + ["--log", str(tmp_path / "no" / "f.jsonl")])
+    msg = _error(capsys, argv + ["--db", str(tmp_path / "none.db"), "--participant", "ABC"])
+    assert "no study database at" in msg and not (tmp_path / "none.db").exists()
+
+
+@pytest.mark.slow
+def test_a_trial_prints_the_keys_of_simulate_and_writes_its_frame_log(capsys, tmp_path):
+    assert (
+        run(["simulate", "fig2", "--robot", "task-oriented", "--human", "closest", "--json"]) == 0
+    )
+    sim = json.loads(capsys.readouterr().out)
+    log = tmp_path / "frames.jsonl"
+    argv = BASE + ["--backend", "sim", "--human", "closest", "--json", "--log", str(log)]
+    assert run(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(sim) - {"parameters"} <= set(out)
+    for key in set(sim) - {"parameters"}:
+        assert type(out[key]) is type(sim[key]), key
+    assert out["all_placed"] and not out["failed"] and out["collisions"] == 0
+    assert out["task_time_s"] == pytest.approx(sim["task_time_s"], rel=0.1)
+    assert out["live"]["frames"] > 100 and out["parameters"]["backend"] == "sim"
+    lines = log.read_text().splitlines()
+    assert json.loads(lines[0])["log"] == "sharedtable-live"
+    assert sum('"frame"' in line for line in lines) == out["live"]["frames"]
+
+
+@pytest.mark.slow
+def test_the_dry_run_writes_its_command_sequence(capsys, tmp_path):
+    cmds = tmp_path / "cmds.jsonl"
+    argv = [*BASE[:4], "supportive", *BASE[5:], "--backend", "ur-rtde", "--dry-run"]
+    argv += ["--commands", str(cmds), "--human", "closest", "--scan-delay", "0", "--json"]
+    assert run(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    calls = [json.loads(line) for line in cmds.read_text().splitlines()]
+    assert calls[0]["call"] == "setTcp" and calls[1]["call"] == "moveJ"
+    assert sum(c["call"] == "setStandardDigitalOut" for c in calls) == 2 * 2  # two actions
+    assert out["all_placed"] and out["contentions"] == 1
+
+
+@pytest.fixture()
+def study(tmp_path):
+    """A study database whose scenarios include fig2, with one participant."""
+    pytest.importorskip("sqlalchemy")
+    from sharedtable.server.db import Database, make_engine
+    from sharedtable.server.migrate import upgrade
+    from sharedtable.server.studies import add_participant, create_study
+    from sharedtable.study.design import Design
+
+    path = tmp_path / "lab.db"
+    engine = make_engine(str(path))
+    upgrade(engine)
+    with Database(engine).write() as session:
+        st = create_study(
+            session, "lab", Design(scenarios=("fig2", "easy")), rng=np.random.default_rng(0)
+        )
+        p = add_participant(session, st)
+        schedule = [(t.robot, t.scenario) for t in p.trials]
+        code = p.code
+    return path, code, schedule
+
+
+@pytest.mark.slow
+def test_a_trial_is_recorded_in_the_participants_scheduled_trial(capsys, study):
+    path, code, schedule = study
+    n = schedule.index(("task-oriented", "fig2")) + 1
+    wrong = schedule.index(("supportive", "fig2")) + 1
+    db = ["--db", str(path), "--participant", code.lower()]
+    msg = _error(capsys, BASE + ["--backend", "sim", *db, "--trial", str(wrong)])
+    assert f"trial {wrong} of {code} is supportive on fig2, not task-oriented on fig2" in msg
+    assert run(BASE + ["--backend", "sim", *db, "--trial", str(n), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["recorded"] == {"db": str(path), "participant": code, "trial": n}
+    assert "already recorded (live)" in _error(
+        capsys, BASE + ["--backend", "sim", *db, "--trial", str(n)]
+    )
+
+    from sharedtable.server.db import Database, make_engine
+    from sharedtable.server.export import export_frame
+    from sharedtable.server.studies import get_study
+
+    with Database(make_engine(str(path))).read() as session:
+        rows = export_frame(session, get_study(session, "lab"))
+    row = rows[rows["order"] == n].iloc[0]
+    assert row["safety_stops"] == out["safety_stops"]
+    assert row["robot_time_s"] == pytest.approx(out["robot_time_s"])
+    assert row["human_time_s"] == pytest.approx(out["human_time_s"])
+    assert row["human_idle_ratio"] == pytest.approx(out["human_idle_ratio"])
+    assert row["robot_supportive_actions"] == out["supportive_actions"]
+    assert row["human_supportive_actions"] == out["human_supportive_actions"]
