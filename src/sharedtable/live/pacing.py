@@ -66,12 +66,12 @@ class RealTimePacer:
 
     def wait(self) -> None:
         now = self.clock()
-        if self.next_s is None:
-            self.next_s = now
-        if now < self.next_s:
-            self.sleep(self.next_s - now)
-        # A late loop skips the ticks it missed instead of bursting to catch up.
-        self.next_s = max(self.next_s + self.period_s, now)
+        due = now if self.next_s is None else self.next_s
+        if now < due:
+            self.sleep(due - now)
+        # A late loop takes this frame now and the next one a period later: it skips the
+        # ticks it missed instead of bursting to catch up.
+        self.next_s = max(due, now) + self.period_s
 
 
 class NoPacer:
