@@ -146,8 +146,8 @@ class LiveEngine:
         are seeded when they are built). A live engine runs one trial.
 
         Raises:
-            SharedTableError: a second reset, or the camera does not see the layout's board
-                within ``start_timeout_s``.
+            SharedTableError: a second reset; the robot does not reach its rest pose, or the
+                camera does not see the layout's board, within ``start_timeout_s``.
         """
         if self._used:
             raise SharedTableError("a live engine runs one trial; build a new one")
@@ -167,6 +167,10 @@ class LiveEngine:
             if not status.busy and f.frames >= f.k and not f.unsettled() and not f.contradictions():
                 break
             if self._now() > self.start_timeout_s:
+                if status.busy:
+                    raise SharedTableError(
+                        f"the robot did not reach its rest pose within {self.start_timeout_s:g} s"
+                    )
                 seen = f.contradictions()
                 raise SharedTableError(
                     f"the camera does not see layout {self.layout.name!r} on the table after "
