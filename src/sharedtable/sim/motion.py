@@ -21,6 +21,7 @@ from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry
 from sharedtable.policies.human import HumanTiming
 from sharedtable.sim.config import SimConfig
+from sharedtable.sim.goals import phase_goals, rest_goals
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.trajectory import Trajectory
 
@@ -113,26 +114,18 @@ class MotionPlanner:
         return checker.relaxed_for(np.array(ag.q))
 
     def goal_configs(self, ag: ArmMotion) -> list[np.ndarray]:
-        """IK goals for the agent's current phase, preferred branch first."""
+        """IK goals for the agent's current phase, preferred branch first
+        (:func:`~sharedtable.sim.goals.phase_goals`)."""
         if ag.phase is Phase.RETRACT:
             return [np.array(ag.rest)]
         loc = ag.action.source if ag.phase is Phase.REACH else ag.action.target
-        xy = self.geometry.location_xy(loc)
-        q_now = np.array(ag.q)
-        pref = ag.arm.choose_ik(xy, reference=q_now)
-        sols = [pref] + [s for s in ag.arm.ik(xy) if not np.allclose(s, pref)]
-        goals = []
-        for s in sols:  # each branch: its windings, the one nearest the current q1 first
-            goals += sorted(ag.arm.ik_variants(s), key=lambda v: abs(v[0] - q_now[0]))
-        return goals
+        return phase_goals(ag.arm, self.geometry.location_xy(loc), ag.q)
 
     def rest_goals(self, ag: ArmMotion) -> list[np.ndarray]:
         """Rest = the rest *hand position*, on whichever elbow branch (and winding) is nearest
-        the current configuration: retracting never flips the elbow."""
-        q_now = np.array(ag.q)
-        hand = ag.arm.hand(np.array(ag.rest))
-        goals = [v for s in ag.arm.ik(hand) for v in ag.arm.ik_variants(s)]
-        return sorted(goals, key=lambda v: float(np.sum((v - q_now) ** 2)))
+        the current configuration: retracting never flips the elbow
+        (:func:`~sharedtable.sim.goals.rest_goals`)."""
+        return rest_goals(ag.arm, ag.rest, ag.q)
 
     def first_path(self, start, goals, checker):
         """The first goal's successful plan, or the last failure (None without goals)."""

@@ -1,0 +1,130 @@
+"""IK goals of a moving phase, with everything that depends only on (arm, hand position)
+computed once per process.
+
+A phase's goals are every joint-space representative of a hand position: each IK branch
+(:meth:`~sharedtable.geometry.ArmGeometry.ik`) with its windings
+(:meth:`~sharedtable.geometry.ArmGeometry.ik_variants`), ordered by a rule that depends on the
+arm's current configuration. The IK solutions, their windings, their elbow depths and which of
+them coincide are pure functions of the arm and the hand position, so they are cached
+(:func:`ik_table`); only the ordering is computed per query, in plain floats with the same
+arithmetic as the numpy rule it replaces, so the goals are the same arrays in the same order
+(tested against :func:`reference_goals` and :func:`reference_rest_goals`).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from sharedtable.geometry import ArmGeometry
+
+CHOOSE_TOLERANCE_M = 0.05  # [m] ``ArmGeometry.choose_ik``'s default elbow-depth tolerance
+_ATOL, _RTOL = 1e-8, 1e-5  # numpy.allclose's defaults
+
+
+@dataclass(frozen=True)
+class IkTable:
+    """The IK of one hand position for one arm, prepared for ordering."""
+
+    sols: tuple[tuple[float, float], ...]  # IK branches, as ``ArmGeometry.ik`` returns them
+    depth_choice: int | None  # branch chosen by elbow depth alone (None: ask the reference)
+    others: tuple[tuple[int, ...], ...]  # per branch i: the branches not allclose to it
+    variants: tuple[tuple[tuple[float, float], ...], ...]  # per branch: its windings
+
+
+def _allclose(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """``numpy.allclose(a, b)`` of two finite 2-vectors."""
+    return all(abs(x - y) <= _ATOL + _RTOL * abs(y) for x, y in zip(a, b, strict=True))
+
+
+@functools.lru_cache(maxsize=4096)
+def ik_table(arm: ArmGeometry, x: float, y: float) -> IkTable:
+    """The cached IK table of hand position ``(x, y)`` [m] for ``arm``."""
+    arrays = arm.ik((x, y))
+    sols = tuple((float(q[0]), float(q[1])) for q in arrays)
+    choice = None
+    if len(sols) == 1:
+        choice = 0
+    elif len(sols) == 2:
+        d0, d1 = (arm.elbow_depth(q) for q in arrays)
+        if abs(d0 - d1) >= CHOOSE_TOLERANCE_M:
+            choice = 0 if d0 < d1 else 1
+    others = tuple(
+        tuple(j for j in range(len(sols)) if not _allclose(sols[j], sols[i]))
+        for i in range(len(sols))
+    )
+    variants = tuple(tuple((float(v[0]), float(v[1])) for v in arm.ik_variants(q)) for q in arrays)
+    return IkTable(sols, choice, others, variants)
+
+
+def _nearest(sols, indices, ref: tuple[float, float]) -> int:
+    """The first of ``indices`` nearest ``ref`` (``min`` by ``numpy.sum((q - ref) ** 2)``)."""
+    best, best_d = -1, 0.0
+    for i in indices:
+        a, b = sols[i][0] - ref[0], sols[i][1] - ref[1]
+        d = a * a + b * b
+        if best < 0 or d < best_d:
+            best, best_d = i, d
+    return best
+
+
+def phase_goals(arm: ArmGeometry, xy: np.ndarray, q_now: tuple[float, float]) -> list[np.ndarray]:
+    """The goals of a reach or carry to hand position ``xy`` [m] from ``q_now`` [rad]: the
+    preferred branch (:meth:`ArmGeometry.choose_ik` with ``q_now`` as reference) first, then the
+    other; within each branch its windings, the one nearest the current ``q1`` first."""
+    table = ik_table(arm, float(xy[0]), float(xy[1]))
+    if not table.sols:
+        return reference_goals(arm, xy, q_now)  # out of reach: fails as it always did
+    pref = table.depth_choice
+    if pref is None:
+        pref = _nearest(table.sols, range(len(table.sols)), q_now)
+    goals = []
+    q1 = q_now[0]
+    for i in (pref, *table.others[pref]):
+        goals += sorted(table.variants[i], key=lambda v: abs(v[0] - q1))
+    return [np.array(v) for v in goals]
+
+
+@functools.lru_cache(maxsize=256)
+def _rest_variants(arm: ArmGeometry, rest: tuple[float, float]) -> tuple[tuple[float, ...], ...]:
+    hand = arm.hand(np.array(rest))
+    return tuple((float(v[0]), float(v[1])) for s in arm.ik(hand) for v in arm.ik_variants(s))
+
+
+def rest_goals(
+    arm: ArmGeometry, rest: tuple[float, float], q_now: tuple[float, float]
+) -> list[np.ndarray]:
+    """The rest hand position on every branch and winding, nearest ``q_now`` first (squared
+    joint distance; ties keep the IK order)."""
+
+    def d2(v):
+        a, b = v[0] - q_now[0], v[1] - q_now[1]
+        return a * a + b * b
+
+    return [np.array(v) for v in sorted(_rest_variants(arm, rest), key=d2)]
+
+
+# ----------------------------------------------------------- the rules as first written
+def reference_goals(
+    arm: ArmGeometry, xy: np.ndarray, q_now: tuple[float, float]
+) -> list[np.ndarray]:
+    """:func:`phase_goals` computed from scratch with numpy (the reference it is tested on)."""
+    q = np.array(q_now)
+    pref = arm.choose_ik(xy, reference=q)
+    sols = [pref] + [s for s in arm.ik(xy) if not np.allclose(s, pref)]
+    goals = []
+    for s in sols:
+        goals += sorted(arm.ik_variants(s), key=lambda v: abs(v[0] - q[0]))
+    return goals
+
+
+def reference_rest_goals(
+    arm: ArmGeometry, rest: tuple[float, float], q_now: tuple[float, float]
+) -> list[np.ndarray]:
+    """:func:`rest_goals` computed from scratch with numpy (the reference it is tested on)."""
+    q = np.array(q_now)
+    hand = arm.hand(np.array(rest))
+    goals = [v for s in arm.ik(hand) for v in arm.ik_variants(s)]
+    return sorted(goals, key=lambda v: float(np.sum((v - q) ** 2)))
