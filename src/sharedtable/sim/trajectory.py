@@ -7,11 +7,16 @@ not modelled (documented in ``docs/simulation.md``): arms start and stop instant
 
 from __future__ import annotations
 
+from bisect import bisect_left
+
 import numpy as np
 
 
 class Trajectory:
     """A piecewise-linear joint path with times.
+
+    The waypoint times are accumulated in plain floats, segment after segment, which is what
+    ``numpy.cumsum`` of the segment durations gives (it adds in order).
 
     Args:
         path: waypoints (k, 2) [rad].
@@ -20,10 +25,18 @@ class Trajectory:
 
     def __init__(self, path: np.ndarray, speed: float) -> None:
         self.path = np.asarray(path, dtype=float)
-        seg = np.max(np.abs(np.diff(self.path, axis=0)), axis=1) / speed if len(path) > 1 else []
-        self.times = np.concatenate([[0.0], np.cumsum(seg)])
-        self._p = [tuple(map(float, q)) for q in self.path]
-        self._t = [float(t) for t in self.times]
+        self.speed = speed
+        self._p = [(q0, q1) for q0, q1 in self.path.tolist()]
+        t, ts = 0.0, [0.0]
+        for (a0, a1), (b0, b1) in zip(self._p[:-1], self._p[1:], strict=True):
+            t += max(abs(b0 - a0), abs(b1 - a1)) / speed
+            ts.append(t)
+        self._t = ts
+
+    @property
+    def times(self) -> np.ndarray:
+        """[s] the time of each waypoint (k,)."""
+        return np.array(self._t)
 
     @property
     def duration(self) -> float:
@@ -37,9 +50,7 @@ class Trajectory:
             return ps[-1]
         if t <= 0.0:
             return ps[0]
-        k = 1
-        while ts[k] < t:
-            k += 1
+        k = bisect_left(ts, t, 1)  # the first waypoint time >= t
         t0, t1 = ts[k - 1], ts[k]
         a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
         p0, p1 = ps[k - 1], ps[k]
