@@ -260,10 +260,21 @@ def arm_clearance(arm_a: ArmGeometry, qa, arm_b: ArmGeometry, qb) -> float:
     :func:`capsule_clearance` (plain Python floats, no numpy overhead)."""
     pa = arm_a.points(qa[0], qa[1])
     pb = arm_b.points(qb[0], qb[1])
+    return points_clearance(pa, pb, arm_a.radius, arm_b.radius)
+
+
+def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
+    """Capsule clearance [m] between two arms given by their (base, elbow, hand) points
+    (:meth:`ArmGeometry.points`) and link radii [m]: :func:`arm_clearance` for a caller that
+    reuses an arm's points."""
+    (a0, a1, a2), (b0, b1, b2) = pa, pb
     d = min(
-        segment_distance_xy(pa[i], pa[i + 1], pb[j], pb[j + 1]) for i in range(2) for j in range(2)
+        segment_distance_xy(a0, a1, b0, b1),
+        segment_distance_xy(a0, a1, b1, b2),
+        segment_distance_xy(a1, a2, b0, b1),
+        segment_distance_xy(a1, a2, b1, b2),
     )
-    return d - arm_a.radius - arm_b.radius
+    return d - radius_a - radius_b
 
 
 def capsule_clearance(

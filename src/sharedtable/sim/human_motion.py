@@ -16,6 +16,7 @@ blocked by the robot is a model, chosen by name (``SimConfig.human_motion``):
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Protocol
 
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from sharedtable.geometry import arm_clearance
 from sharedtable.registry import Registry
 from sharedtable.sim.config import SimConfig
-from sharedtable.sim.motion import ArmMotion, MotionPlanner, PhaseMachine
+from sharedtable.sim.motion import ArmMotion, Coast, MotionPlanner, PhaseMachine
 from sharedtable.sim.planning.collision import ArmObstacleChecker
 from sharedtable.sim.trajectory import Trajectory
 
@@ -37,6 +38,14 @@ class HumanMotionModel(Protocol):
     def step(self, hum: ArmMotion, rob: ArmMotion, dt: float, now: float) -> str | None:
         """Advance the human by ``dt`` [s] at world time ``now`` [s]; returns the id of a block
         it released in this step, else None."""
+
+    def coast(self, hum: ArmMotion) -> Coast | None:
+        """What :meth:`step` does over the coming steps until something happens, or None when
+        the model cannot tell (every step is then executed one by one)."""
+
+    def coasted(self, hum: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
+        """The world jumped over ordinary steps of ``coast``: the clock [s] and configuration
+        [rad] they ended with."""
 
 
 HUMAN_MOTIONS: Registry[type] = Registry("human motion model")
@@ -76,6 +85,38 @@ class BackOffHuman:
             return None
         self._start_back_off(hum, rob, now)
         return None
+
+    def coast(self, hum: ArmMotion) -> Coast | None:
+        """Dwelling or waiting as the phase machine says. On its planned path while each step
+        keeps it farther than the contact margin from the robot (:meth:`_may_step` is then
+        true without comparing with the clearance before the step). Backing off, before its
+        retry time: along the retreat path while each step keeps it clear of the robot by
+        the path's floor or the contact margin, or, at the path's end, standing still."""
+        if not hum.phase.moving:
+            return self.phases.coast(hum)
+        if self.backoff is not None:
+            if self.backoff_clock >= self.backoff.duration - 1e-9:
+                return Coast(until_time_s=hum.retry_at)
+            above = max(0.0, min(self.backoff_floor - 1e-6, self.config.contact_margin_m))
+            return Coast(
+                self.backoff_clock,
+                True,
+                self.backoff.duration,
+                self.backoff,
+                until_time_s=hum.retry_at,
+                above_clearance_m=above,
+            )
+        if hum.traj is None:
+            return None
+        return replace(self.phases.coast(hum), above_clearance_m=self.config.contact_margin_m)
+
+    def coasted(self, hum: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
+        if self.backoff is not None and hum.phase.moving:
+            if coast.advances:
+                self.backoff_clock = clock_s
+                hum.q = q
+            return
+        self.phases.coasted(hum, coast, clock_s, q)
 
     def _start_back_off(self, hum: ArmMotion, rob: ArmMotion, now: float) -> None:
         checker = ArmObstacleChecker(hum.arm, rob.arm, np.array(rob.q), 0.0).relaxed_for(

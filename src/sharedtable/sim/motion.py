@@ -11,6 +11,7 @@ with no solution is retried after ``replan_wait_s``.
 from __future__ import annotations
 
 import enum
+import math
 import time
 from dataclasses import dataclass
 
@@ -77,6 +78,30 @@ class ArmMotion:
         self.released = action.is_idle
         self.held_block = None
         self.retry_at = -1.0
+
+
+@dataclass(frozen=True)
+class Coast:
+    """What an arm does over the coming control steps as long as nothing happens: the input of
+    the event-to-event time advance (:mod:`sharedtable.sim.leap`).
+
+    Each control step adds the step to the arm's phase ``clock`` (when ``advances``); on a
+    trajectory the arm is then at ``traj.at(clock)``, else it stands still. Something happens
+    (an event, which the step-by-step path executes) at the step whose clock reaches ``end_s``
+    (within the phase machine's 1e-9 s), at the first step starting at world time
+    ``until_time_s`` or later (a planning retry), and at a step after which the arms'
+    clearance is not above ``above_clearance_m`` (a model's own rule for its steps).
+    """
+
+    clock_s: float = 0.0  # [s] the phase clock now
+    advances: bool = False  # the clock advances by one control step per step
+    end_s: float = math.inf  # [s] the clock at which the phase ends
+    traj: Trajectory | None = None  # the path followed (None: standing still)
+    until_time_s: float = math.inf  # [s] world time from which a step is an event
+    above_clearance_m: float = -math.inf  # [m] steps are ordinary while clearance stays above
+
+
+STILL = Coast()  # an arm that does nothing over the coming steps (waiting, or held by safety)
 
 
 class MotionPlanner:
@@ -193,13 +218,7 @@ class PhaseMachine:
             return None
         if ag.phase.dwelling:
             ag.clock += dt
-            c = self.config
-            dwell = {
-                Phase.REACT: ag.react_s,
-                Phase.GRASP: c.grasp_dwell_s,
-                Phase.RELEASE: c.release_dwell_s,
-            }[ag.phase]
-            if ag.clock >= dwell - 1e-9:
+            if ag.clock >= self.dwell_s(ag) - 1e-9:
                 return self._phase_done(ag, other, now)
             return None
         if ag.traj is None:
@@ -212,6 +231,30 @@ class PhaseMachine:
             ag.q = ag.traj.at(ag.traj.duration)
             return self._phase_done(ag, other, now)
         return None
+
+    def dwell_s(self, ag: ArmMotion) -> float:
+        """[s] how long ``ag``'s current (dwelling) phase stands still."""
+        c = self.config
+        if ag.phase is Phase.REACT:
+            return ag.react_s
+        return c.grasp_dwell_s if ag.phase is Phase.GRASP else c.release_dwell_s
+
+    def coast(self, ag: ArmMotion) -> Coast:
+        """What :meth:`advance` does to ``ag`` over the coming steps until its next event."""
+        if ag.phase is Phase.WAITING:
+            return STILL
+        if ag.phase.dwelling:
+            return Coast(ag.clock, True, self.dwell_s(ag))
+        if ag.traj is None:  # a blocked query, retried at ``retry_at``
+            return Coast(until_time_s=ag.retry_at)
+        return Coast(ag.clock, True, ag.traj.duration, ag.traj)
+
+    def coasted(self, ag: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
+        """The world jumped over ordinary steps of ``coast`` (:meth:`coast`): the clock [s] and
+        configuration [rad] they ended with."""
+        if coast.advances:
+            ag.clock = clock_s
+            ag.q = q
 
     def _phase_done(self, ag: ArmMotion, other: ArmMotion, now: float) -> str | None:
         if ag.phase is Phase.REACT:

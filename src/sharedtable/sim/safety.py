@@ -12,6 +12,7 @@ pipeline on the measured hand-to-robot distance.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 
@@ -59,6 +60,20 @@ class SafetyMonitor:
         elif self.state is SafetyState.STOPPED and clearance > self.resume_distance:
             self.state = SafetyState.RUNNING
         return self.state
+
+    def quiet_band(self) -> tuple[float, float]:
+        """The open interval of clearances [m] for which :meth:`update` changes nothing but
+        :attr:`min_clearance` (no stop, no resume, no contact begins or ends)."""
+        if self._in_contact:
+            return (-math.inf, 0.0) if self.stopped else (0.0, 0.0)
+        if self.stopped:
+            return (0.0, self.resume_distance)
+        return (self.stop_distance, math.inf)
+
+    def update_quiet(self, min_clearance: float) -> None:
+        """Observe a run of clearances, all inside :meth:`quiet_band`, whose minimum [m] is
+        ``min_clearance``: the same as :meth:`update` on each of them."""
+        self.min_clearance = min(self.min_clearance, min_clearance)
 
     def reset(self) -> None:
         """Back to running with zero counts."""

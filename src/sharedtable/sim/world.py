@@ -17,6 +17,12 @@ Semantics (see ``docs/simulation.md``):
 * **The simulated human** never stops for safety; how it avoids the robot is a registered model
   (:mod:`sharedtable.sim.human_motion`).
 * **Time limit.** An episode that reaches ``max_episode_s`` stops and is reported ``failed``.
+
+:meth:`World.control_step` is the reference semantics: one control step. :meth:`World.step`
+(a whole turn: ``simulate``, ``reproduce``, the envs) gives the same result bit for bit, but
+jumps over the runs of control steps in which nothing can happen (:mod:`sharedtable.sim.leap`)
+and executes only the others one by one. With ``log_steps`` (one log entry per step) or
+``fast_forward=False`` every step is executed one by one.
 """
 
 from __future__ import annotations
@@ -36,7 +42,8 @@ from sharedtable.layout import Layout
 from sharedtable.policies.human import HumanTiming
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.human_motion import HUMAN_MOTIONS
-from sharedtable.sim.motion import ArmMotion, MotionPlanner, PhaseMachine
+from sharedtable.sim.leap import ordinary_steps
+from sharedtable.sim.motion import STILL, ArmMotion, MotionPlanner, PhaseMachine
 from sharedtable.sim.planning import make_planner
 from sharedtable.sim.safety import SafetyMonitor
 from sharedtable.sim.steplog import StepLog
@@ -66,6 +73,8 @@ class World:
         log_steps: keep a per-step log (joint angles, held blocks, events) for rendering.
         human_timing: the simulated human's motion variability (None: none), usually the
             human policy's ``timing``.
+        fast_forward: let :meth:`step` jump over the control steps in which nothing can happen
+            (same results; False: every step one by one, the reference).
     """
 
     name = "sim"
@@ -79,6 +88,7 @@ class World:
         seed: int = 0,
         log_steps: bool = False,
         human_timing: HumanTiming | None = None,
+        fast_forward: bool = True,
     ) -> None:
         self.layout = layout
         self.human_timing = human_timing
@@ -89,6 +99,7 @@ class World:
         self.model = ConflictModel.for_layout(layout)
         self.geometry = layout.geometry
         self.log_steps = log_steps
+        self.fast_forward = fast_forward
         self.reset()
 
     # ------------------------------------------------------------------ engine
@@ -139,7 +150,10 @@ class World:
     def step(self, robot: Action, human: Action | None) -> TurnOutcome:
         """Execute one turn of a joint action (see the module docstring)."""
         self.begin_turn(robot, human)
+        leap = self.fast_forward and not self.log_steps
         while not self.turn_over:
+            if leap:
+                self._leap()
             self.control_step()
         return self.end_turn()
 
@@ -214,6 +228,34 @@ class World:
             failed=self.failed,
         )
 
+    def _leap(self) -> None:
+        """Execute at once the coming control steps in which nothing can happen (none if the
+        next one may be an event): what :meth:`control_step` would do to each of them, with
+        the world's own safety monitor deciding."""
+        hum_coast = self.human_motion.coast(self.agents[Owner.HUMAN])
+        if hum_coast is None:
+            return
+        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
+        rob_coast = STILL if self.monitor.stopped else self.phases.coast(rob)
+        c = self.config
+        leap = ordinary_steps(
+            rob,
+            rob_coast,
+            hum,
+            hum_coast,
+            self.monitor.quiet_band(),
+            self.monitor.min_clearance,
+            self.time_s,
+            c.control_step_s,
+            c.max_episode_s,
+        )
+        if leap is None:
+            return
+        self.time_s = leap.time_s
+        self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
+        self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
+        self.monitor.update_quiet(leap.min_clearance_m)
+
     def _release(self, ag: ArmMotion, block: str | None) -> None:
         """Put down the block an arm released in this step (the board changes at release)."""
         if block is not None:
@@ -230,6 +272,7 @@ def simulate_episode(
     log_steps: bool = False,
     robot_options: dict | None = None,
     human_options: dict | None = None,
+    fast_forward: bool = True,
 ) -> tuple[World, Episode]:
     """One seeded episode of registered policies (by name, with options): the world after it
     and the episode.
@@ -237,7 +280,8 @@ def simulate_episode(
     The policies draw from ``numpy.random.default_rng(seed)``; the planners and the human's
     timing from the world's own streams of the same seed. This is the one entry point of
     ``simulate``, ``render`` and the experiment runner, so a seed means the same episode
-    everywhere.
+    everywhere. ``fast_forward=False`` executes every control step one by one (the reference
+    semantics; same results).
     """
     from sharedtable.policies import make_human_policy, make_robot_policy
 
@@ -251,6 +295,7 @@ def simulate_episode(
         seed=seed,
         log_steps=log_steps,
         human_timing=human_policy.timing,
+        fast_forward=fast_forward,
     )
     episode = run_episode(world, robot_policy, human_policy, np.random.default_rng(seed))
     return world, episode

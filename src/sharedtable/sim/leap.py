@@ -1,0 +1,145 @@
+"""Event-to-event time advance: the control steps in which nothing can happen, found at once.
+
+Between events both arms only *coast* (:class:`~sharedtable.sim.motion.Coast`): each stands
+still, dwells (its phase clock advances) or follows its planned trajectory, the safety monitor
+keeps its state and only lowers its minimum clearance, and nothing is planned. An *event* is
+whatever else a control step may do: a phase ends, a blocked query is retried, the episode hits
+its time limit, the monitor stops or resumes the robot or a contact begins or ends, or a human
+motion model's own rule for its steps fails (:meth:`HumanMotionModel.coast`).
+
+:func:`ordinary_steps` runs ahead over the coming control steps with only this arithmetic and
+returns how many of them, from now, are ordinary, with the state after them; the world jumps
+there and executes the next step one by one (:meth:`~sharedtable.sim.world.World.control_step`,
+the reference semantics). The jump gives bit for bit what stepping would (tested): time and
+clocks are added one step at a time, the arms stand where the same
+:meth:`~sharedtable.sim.trajectory.Trajectory.at` of the same clock puts them, and every
+decision is taken on the same floats.
+
+Most steps need no clearance at all. Between two control steps no point of an arm moves
+farther than ``(l1 + l2)|dq1| + l2|dq2|``, at most :func:`step_reach` for an arm at its speed,
+so from a step whose clearance is known exactly, the next ``k`` steps' clearances lie within
+``k`` times the two arms' reaches of it. They are skipped while that keeps them strictly
+inside the quiet interval and no lower than the smallest clearance seen so far (so the
+monitor's minimum is unchanged), with :data:`SLACK_M` to spare for round-off; otherwise the
+step's clearance is computed exactly (:func:`~sharedtable.geometry.points_clearance`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sharedtable.geometry import ArmGeometry, points_clearance
+from sharedtable.sim.motion import ArmMotion, Coast
+
+HORIZON_STEPS = 4096  # control steps run ahead at most by one leap
+SLACK_M = 1e-9  # [m] margin of the skipping bound over round-off in positions and distances
+_END_S = 1e-9  # [s] the phase machine's tolerance on a phase's end
+
+
+@dataclass(frozen=True)
+class Leap:
+    """The outcome of a run of ordinary control steps."""
+
+    steps: int  # how many control steps
+    time_s: float  # [s] world time after them
+    robot_clock_s: float  # [s] the robot's phase clock after them
+    human_clock_s: float  # [s] the human's
+    robot_q: tuple[float, float]  # [rad] the robot's configuration after them
+    human_q: tuple[float, float]  # [rad] the human's
+    min_clearance_m: float  # [m] the smallest clearance the monitor observed in them
+
+
+def step_reach(arm: ArmGeometry, speed: float, dt: float) -> float:
+    """[m] how far any point of ``arm`` moves at most in one control step ``dt`` [s] along a
+    trajectory at joint speed ``speed`` [rad/s] (each joint changes by at most ``speed * dt``),
+    with a relative margin for round-off."""
+    return (arm.link1 + 2.0 * arm.link2) * speed * dt * (1.0 + 1e-6)
+
+
+def _moved(arm: ArmGeometry, qa: tuple[float, float], qb: tuple[float, float]) -> float:
+    """[m] how far any point of ``arm`` is at most between two configurations [rad]."""
+    return (arm.link1 + arm.link2) * abs(qb[0] - qa[0]) + arm.link2 * abs(qb[1] - qa[1])
+
+
+def ordinary_steps(
+    rob: ArmMotion,
+    rc: Coast,
+    hum: ArmMotion,
+    hc: Coast,
+    band: tuple[float, float],
+    min_seen_m: float,
+    time_s: float,
+    dt: float,
+    max_time_s: float,
+) -> Leap | None:
+    """How many of the coming control steps are ordinary, and the state after them.
+
+    In control step ``k`` (from 1) the human moves first, the monitor then observes the
+    clearance between the robot as it stood and the human as it now stands, and the robot,
+    unless halted, moves last.
+
+    Args:
+        rob: the robot; ``rc`` its coast (:data:`~sharedtable.sim.motion.STILL` while the
+            monitor holds it).
+        hum: the human; ``hc`` its coast.
+        band: the monitor's quiet interval (:meth:`SafetyMonitor.quiet_band`) [m].
+        min_seen_m: the smallest clearance the monitor has seen so far [m].
+        time_s: world time now [s].
+        dt: the control step [s].
+        max_time_s: the episode's time limit [s].
+
+    Returns:
+        None when the very next step is an event, else the :class:`Leap`.
+    """
+    lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
+    hi = band[1]
+    until = min(max_time_s, rc.until_time_s, hc.until_time_s)
+    r_end = rc.end_s - _END_S if rc.advances else math.inf
+    h_end = hc.end_s - _END_S if hc.advances else math.inf
+    r_dt = dt if rc.advances else 0.0
+    h_dt = dt if hc.advances else 0.0
+    rtraj, htraj = rc.traj, hc.traj
+    rarm, harm = rob.arm, hum.arm
+    ra, ha = rarm.radius, harm.radius
+    t, rclock, hclock = time_s, rc.clock_s, hc.clock_s
+    # Per step the clearance changes by at most the moving arms' reaches; ``spare`` also
+    # covers a robot that would stand off its trajectory's point at its clock (never, tested).
+    reach, spare = 0.0, SLACK_M
+    if rtraj:
+        reach += step_reach(rarm, rtraj.speed, dt)
+        spare += _moved(rarm, rob.q, rtraj.at(rclock))
+    if htraj:
+        reach += step_reach(harm, htraj.speed, dt)
+    rpts = rarm.points(*rob.q)  # the robot as the next step's clearance sees it
+    hpts = harm.points(*hum.q)
+    known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
+    ahead = 0
+    low = math.inf  # the smallest clearance computed in the run
+    steps = 0
+    while steps < HORIZON_STEPS and t < until:  # step ``steps + 1`` starts at ``t``
+        hnext = hclock + h_dt
+        rnext = rclock + r_dt
+        if hnext >= h_end or rnext >= r_end:
+            break
+        ahead += 1
+        bound = ahead * reach + spare
+        # Skipped: certainly quiet, and no lower than the smallest clearance so far.
+        if not (known - bound > max(lo, min(low, min_seen_m)) and known + bound < hi):
+            if rtraj and steps:
+                rpts = rarm.points(*rtraj.at(rclock))
+            if htraj:
+                hpts = harm.points(*htraj.at(hnext))
+            c = points_clearance(rpts, hpts, ra, ha)
+            if not lo < c < hi:
+                break
+            known, ahead = c, 0
+            low = min(low, c)
+        steps += 1
+        t += dt
+        hclock, rclock = hnext, rnext
+    if steps == 0:
+        return None
+    rq = rtraj.at(rclock) if rtraj else rob.q
+    hq = htraj.at(hclock) if htraj else hum.q
+    return Leap(steps, t, rclock, hclock, rq, hq, low)

@@ -1,0 +1,298 @@
+"""The event-to-event time advance gives, bit for bit, what stepping every control step gives.
+
+``World.step`` jumps over the control steps in which nothing can happen (``sim/leap.py``);
+``World(fast_forward=False)`` executes every step one by one (the reference semantics). Whole
+seeded episodes are compared float for float, and :func:`ordinary_steps` itself against a
+brute-force run of its rules on random trajectories and thresholds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sharedtable.board import Owner
+from sharedtable.geometry import arm_clearance
+from sharedtable.layout import load_layout
+from sharedtable.sim.config import SimConfig
+from sharedtable.sim.leap import ordinary_steps
+from sharedtable.sim.motion import STILL, ArmMotion, Coast
+from sharedtable.sim.safety import SafetyMonitor
+from sharedtable.sim.trajectory import Trajectory
+from sharedtable.sim.world import World, simulate_episode
+
+
+def snapshot(world: World, episode) -> dict:
+    """Everything an episode leaves behind, floats as they are."""
+    metrics = {k: v for k, v in episode.metrics.as_dict().items() if k != "planning_time_s"}
+    mon = world.monitor
+    return {
+        "metrics": metrics,
+        "turns": [t.to_dict(True) for t in episode.turns],
+        "state": world.state.to_dict(),
+        "time_s": world.time_s,
+        "arms": [(a.q, a.clock, a.phase, a.held_block, a.speed) for a in world.agents.values()],
+        "monitor": (mon.state, mon.stops, mon.collisions, mon.min_clearance),
+        "replans": world.motion.replans,
+        "failed": world.failed,
+    }
+
+
+def both(layout, robot, human, seed=0, config=None, planner="exact"):
+    """Snapshots of the reference (every step) and of the fast path."""
+    return [
+        snapshot(*simulate_episode(layout, robot, human, planner, seed, config, fast_forward=ff))
+        for ff in (False, True)
+    ]
+
+
+@pytest.mark.parametrize("name", ["fig2", "easy", "hard"])
+@pytest.mark.parametrize("robot", ["task-oriented", "supportive"])
+@pytest.mark.parametrize("human", ["closest", "stochastic"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fast_path_equals_every_step(layouts, name, robot, human, seed):
+    ref, fast = both(layouts[name], robot, human, seed)
+    assert fast == ref
+
+
+@pytest.mark.parametrize("name", ["random-2-0", "random-2-3", "random-2-7", "random-2-11"])
+@pytest.mark.parametrize("robot", ["task-oriented", "supportive"])
+def test_fast_path_equals_every_step_on_random_layouts(name, robot):
+    ref, fast = both(load_layout(name), robot, "stochastic", seed=1)
+    assert fast == ref
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"max_episode_s": 4.0},  # the time limit strikes mid-turn
+        {"robot_plans_clear_of_stop": True},
+        {"retract_when_waiting": False},
+        {"stop_distance_m": 0.12, "resume_distance_m": 0.2},  # many stops
+        {"stop_distance_m": 0.0, "resume_distance_m": 0.0},  # never stops
+        {"control_step_s": 0.013, "replan_wait_s": 0.07},
+    ],
+)
+def test_fast_path_equals_every_step_under_other_settings(layouts, overrides):
+    cfg = SimConfig().with_overrides(**overrides)
+    for robot in ("task-oriented", "supportive"):
+        ref, fast = both(layouts["hard"], robot, "stochastic", seed=4, config=cfg)
+        assert fast == ref, robot
+
+
+@pytest.mark.parametrize("planner", ["ompl-rrtconnect"])
+def test_fast_path_equals_every_step_with_ompl(layouts, planner):
+    ref, fast = both(layouts["easy"], "supportive", "closest", planner=planner)
+    assert fast == ref
+
+
+def test_the_step_log_keeps_every_step(layouts):
+    """With ``log_steps`` every step is executed and logged, with the same result."""
+    lay = layouts["hard"]
+    logged, ep = simulate_episode(lay, "task-oriented", "stochastic", seed=2, log_steps=True)
+    assert len(logged.steps) == round(logged.time_s / logged.config.control_step_s)
+    ref = snapshot(*simulate_episode(lay, "task-oriented", "stochastic", seed=2))
+    assert snapshot(logged, ep) == ref
+
+
+def test_a_turn_step_by_step_is_the_reference(layouts):
+    """The live loop's calls (``begin_turn``, ``control_step``, ``end_turn``) are the
+    reference: driving them by hand gives the fast path's outcomes."""
+    from sharedtable.conflicts import ConflictModel
+    from sharedtable.kernel.episode import choose_actions
+    from sharedtable.policies import make_human_policy, make_robot_policy
+
+    lay = layouts["hard"]
+    model = ConflictModel.for_layout(lay)
+    outcomes = []
+    for fast in (False, True):
+        robot, human = make_robot_policy("supportive", model), make_human_policy("closest", model)
+        world = World(lay, seed=3, human_timing=human.timing)
+        state = world.reset(3)
+        robot.reset(state)
+        human.reset(state)
+        rng = np.random.default_rng(3)
+        got = []
+        while not state.done() and len(got) < 30:
+            ra, ha = choose_actions(state, robot, human, rng)
+            if fast:
+                out = world.step(ra, ha)
+            else:
+                world.begin_turn(ra, ha)
+                while not world.turn_over:
+                    world.control_step()
+                out = world.end_turn()
+            got.append(out.to_dict(True))
+            state = world.observe()
+        outcomes.append(got)
+    assert outcomes[0] == outcomes[1]
+
+
+# ------------------------------------------------------------- ordinary_steps on its own
+GEOMETRY = load_layout("hard").geometry
+ROBOT, HUMAN = GEOMETRY.arm(Owner.ROBOT), GEOMETRY.arm(Owner.HUMAN)
+
+
+def arm_motion(owner, arm, q) -> ArmMotion:
+    return ArmMotion(owner, arm, 2.0, q, q)
+
+
+def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon):
+    """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed."""
+    lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
+    until = min(max_t, rc.until_time_s, hc.until_time_s)
+    rclock, hclock, rq, low, steps = rc.clock_s, hc.clock_s, rob.q, math.inf, 0
+    while steps < horizon and t < until:
+        hn = hclock + dt if hc.advances else hclock
+        rn = rclock + dt if rc.advances else rclock
+        if (hc.advances and hn >= hc.end_s - 1e-9) or (rc.advances and rn >= rc.end_s - 1e-9):
+            break
+        hq = hc.traj.at(hn) if hc.traj else hum.q
+        c = arm_clearance(ROBOT, rq, HUMAN, hq)
+        if not lo < c < band[1]:
+            break
+        low = min(low, c)
+        steps, t, hclock, rclock = steps + 1, t + dt, hn, rn
+        if rc.traj:
+            rq = rc.traj.at(rclock)
+    return steps, t, rclock, hclock, low
+
+
+START_S = 0.4  # [s] world time at the start of a scenario
+CELLS = [(r, c) for r in range(GEOMETRY.rows) for c in range(GEOMETRY.cols)]
+
+
+def pose(draw, arm) -> tuple[float, float]:
+    """An IK pose of ``arm`` over a cell of the table."""
+    from sharedtable.board import Cell
+
+    r, c = draw(st.sampled_from(CELLS))
+    return tuple(map(float, arm.choose_ik(GEOMETRY.cell_xy(Cell(r, c)))))
+
+
+@st.composite
+def scenarios(draw):
+    """Two arms over the table, each still, dwelling, waiting for a retry or on a path
+    between poses over cells (through a random waypoint or not); retry times and dwell ends
+    sometimes exactly where the accumulated steps land."""
+    dt = draw(st.sampled_from([0.02, 0.013]))
+
+    def landing(start: float, tolerance: float = 0.0) -> float:
+        x = start
+        for _ in range(draw(st.integers(0, 40))):
+            x += dt
+        return x + tolerance
+
+    qs = {}
+    coasts = []
+    for arm in (ROBOT, HUMAN):
+        q = pose(draw, arm)
+        kind = draw(st.sampled_from(["still", "dwell", "traj", "traj", "retry"]))
+        if kind == "still":
+            coasts.append(STILL)
+        elif kind == "retry":
+            exact = draw(st.booleans())
+            until = landing(START_S) if exact else START_S + draw(st.floats(-0.1, 2.0))
+            coasts.append(Coast(until_time_s=until))
+        elif kind == "dwell":
+            clock = draw(st.floats(0.0, 0.3))
+            exact = draw(st.booleans())
+            end = landing(clock, 1e-9) if exact else clock + draw(st.floats(-0.05, 1.5))
+            coasts.append(Coast(clock, True, end))
+        else:
+            pts = [q, pose(draw, arm)]
+            if draw(st.booleans()):
+                pts.insert(1, (draw(st.floats(-2.0, 2.0)), draw(st.floats(0.2, 6.0))))
+            traj = Trajectory(np.array(pts), draw(st.floats(1.0, 4.0)))
+            clock = draw(st.floats(0.0, 0.5)) * traj.duration
+            above = draw(st.sampled_from([-math.inf, 0.0, 0.005, 0.05]))
+            coasts.append(Coast(clock, True, traj.duration, traj, above_clearance_m=above))
+            q = traj.at(clock)
+        qs[arm] = q
+    return qs[ROBOT], qs[HUMAN], coasts, dt, draw(st.integers(0, 2**32 - 1))
+
+
+@settings(max_examples=400)
+@given(scenarios())
+def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
+    rq, hq, (rc, hc), dt, seed = scenario
+    rng = np.random.default_rng(seed)
+    rob, hum = arm_motion(Owner.ROBOT, ROBOT, rq), arm_motion(Owner.HUMAN, HUMAN, hq)
+    t = START_S
+    max_t = t + float(rng.uniform(-0.01, 3.0))
+    # Thresholds where they matter: at clearances the coasting arms actually pass through.
+    seen = clearances(rob, rc, hum, hc, t, dt, max_t) or [arm_clearance(ROBOT, rq, HUMAN, hq)]
+
+    def pick() -> float:
+        return float(rng.choice(seen)) + float(rng.choice([0.0, 1e-12, -1e-12, 0.01, -0.05]))
+
+    kind = rng.integers(5)
+    if kind == 0:  # the monitor's own band, in a random state
+        mon = SafetyMonitor(0.08, 0.09)
+        for _ in range(int(rng.integers(0, 3))):
+            mon.update(pick() + float(rng.normal(0, 0.02)))
+        band = mon.quiet_band()
+    elif kind == 1:
+        band = (pick(), math.inf)
+    elif kind == 2:
+        band = (-math.inf, pick())
+    elif kind == 3:
+        band = tuple(sorted((pick(), pick())))
+    else:
+        band = (min(seen) - float(rng.uniform(0.0, 0.1)), math.inf)
+    min_seen = float(rng.choice([math.inf, pick(), pick(), -1.0]))
+    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t)
+    steps, t_end, rclock, hclock, low = brute_force(
+        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096
+    )
+    if steps == 0:
+        assert got is None
+        return
+    assert got is not None
+    assert (got.steps, got.time_s, got.robot_clock_s, got.human_clock_s) == (
+        steps,
+        t_end,
+        rclock,
+        hclock,
+    )
+    # the monitor's minimum comes out the same (skipped steps were no lower than it)
+    assert min(min_seen, got.min_clearance_m) == min(min_seen, low)
+    assert got.robot_q == (rc.traj.at(rclock) if rc.traj else rq)
+    assert got.human_q == (hc.traj.at(hclock) if hc.traj else hq)
+
+
+def clearances(rob, rc, hum, hc, t, dt, max_t) -> list[float]:
+    """The clearance of each step the coasts run without thresholds."""
+    out = []
+    rclock, hclock, rq = rc.clock_s, hc.clock_s, rob.q
+    until = min(max_t, rc.until_time_s, hc.until_time_s)
+    while len(out) < 400 and t < until:
+        hn = hclock + dt if hc.advances else hclock
+        rn = rclock + dt if rc.advances else rclock
+        if (hc.advances and hn >= hc.end_s - 1e-9) or (rc.advances and rn >= rc.end_s - 1e-9):
+            break
+        out.append(arm_clearance(ROBOT, rq, HUMAN, hc.traj.at(hn) if hc.traj else hum.q))
+        t, hclock, rclock = t + dt, hn, rn
+        if rc.traj:
+            rq = rc.traj.at(rclock)
+    return out
+
+
+# ------------------------------------------------------------------- the pieces it uses
+@given(
+    st.lists(st.floats(-0.05, 0.3), max_size=6),
+    st.floats(-0.05, 0.3),
+)
+def test_quiet_band_changes_nothing_but_the_minimum(history, c):
+    mon = SafetyMonitor(0.08, 0.09)
+    for x in history:
+        mon.update(x)
+    lo, hi = mon.quiet_band()
+    before = (mon.state, mon.stops, mon.collisions, mon.quiet_band())
+    if lo < c < hi:
+        mon.update(c)
+        assert (mon.state, mon.stops, mon.collisions, mon.quiet_band()) == before
