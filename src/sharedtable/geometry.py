@@ -15,6 +15,7 @@ Everything here is pure numpy and vectorised over leading axes.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -228,9 +229,15 @@ def segment_distance_xy(p0, p1, q0, q1) -> float:
     :func:`segment_distance` (Ericson 5.1.9), for one query on the hot path."""
     d1x, d1y = p1[0] - p0[0], p1[1] - p0[1]
     d2x, d2y = q1[0] - q0[0], q1[1] - q0[1]
-    rx, ry = p0[0] - q0[0], p0[1] - q0[1]
     a = d1x * d1x + d1y * d1y
     e = d2x * d2x + d2y * d2y
+    return _segment_distance(p0[0], p0[1], d1x, d1y, a, q0[0], q0[1], d2x, d2y, e)
+
+
+def _segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
+    """:func:`segment_distance_xy` of ``p + s d1`` and ``q + t d2`` given the directions and
+    their squared lengths ``a``, ``e`` (plain floats; shared by the callers that reuse them)."""
+    rx, ry = px - qx, py - qy
     f = d2x * rx + d2y * ry
     eps = 1e-15
     if a <= eps and e <= eps:
@@ -250,8 +257,8 @@ def segment_distance_xy(p0, p1, q0, q1) -> float:
                 t, s = 0.0, min(1.0, max(0.0, -c / a))
             elif t > 1.0:
                 t, s = 1.0, min(1.0, max(0.0, (b - c) / a))
-    dx = p0[0] + d1x * s - q0[0] - d2x * t
-    dy = p0[1] + d1y * s - q0[1] - d2y * t
+    dx = px + d1x * s - qx - d2x * t
+    dy = py + d1y * s - qy - d2y * t
     return math.hypot(dx, dy)
 
 
@@ -267,14 +274,31 @@ def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
     """Capsule clearance [m] between two arms given by their (base, elbow, hand) points
     (:meth:`ArmGeometry.points`) and link radii [m]: :func:`arm_clearance` for a caller that
     reuses an arm's points."""
-    (a0, a1, a2), (b0, b1, b2) = pa, pb
-    d = min(
-        segment_distance_xy(a0, a1, b0, b1),
-        segment_distance_xy(a0, a1, b1, b2),
-        segment_distance_xy(a1, a2, b0, b1),
-        segment_distance_xy(a1, a2, b1, b2),
+    return links_distance(arm_links(pa), arm_links(pb)) - radius_a - radius_b
+
+
+Links = tuple[tuple[float, float, float, float, float], ...]
+
+
+def arm_links(points) -> Links:
+    """An arm's two links from its (base, elbow, hand) points [m]: per link its start, its
+    direction and its squared length ``(x, y, dx, dy, dx^2 + dy^2)``, as
+    :func:`segment_distance_xy` computes them."""
+    (x0, y0), (x1, y1), (x2, y2) = points
+    d1x, d1y, d2x, d2y = x1 - x0, y1 - y0, x2 - x1, y2 - y1
+    return ((x0, y0, d1x, d1y, d1x * d1x + d1y * d1y), (x1, y1, d2x, d2y, d2x * d2x + d2y * d2y))
+
+
+def links_distance(la: Links, lb: Links) -> float:
+    """Distance [m] between two arms' links (:func:`arm_links`): the least
+    :func:`segment_distance_xy` over the four link pairs, the same floats."""
+    (a0, a1), (b0, b1) = la, lb
+    return min(
+        _segment_distance(*a0, *b0),
+        _segment_distance(*a0, *b1),
+        _segment_distance(*a1, *b0),
+        _segment_distance(*a1, *b1),
     )
-    return d - radius_a - radius_b
 
 
 def capsule_clearance(
@@ -290,6 +314,14 @@ def capsule_clearance(
         sa[..., :, None, :], ea[..., :, None, :], sb[..., None, :, :], eb[..., None, :, :]
     )  # (..., 2, 2)
     return d.reshape(d.shape[:-2] + (4,)).min(-1) - arm_a.radius - arm_b.radius
+
+
+@functools.lru_cache(maxsize=256)
+def _table_arm(table: TableGeometry, owner: Owner) -> ArmGeometry:
+    y = table.half_depth + table.base_offset
+    if owner is Owner.HUMAN:
+        return ArmGeometry((0.0, -y), math.pi / 2, table.link1, table.link2, table.link_radius)
+    return ArmGeometry((0.0, y), -math.pi / 2, table.link1, table.link2, table.link_radius)
 
 
 @dataclass(frozen=True, slots=True)
@@ -347,11 +379,9 @@ class TableGeometry:
         return self.cols * self.cell_size / 2.0
 
     def arm(self, owner: Owner) -> ArmGeometry:
-        """The arm of ``owner``: its base beyond its own edge, centred, facing the table."""
-        y = self.half_depth + self.base_offset
-        if owner is Owner.HUMAN:
-            return ArmGeometry((0.0, -y), math.pi / 2, self.link1, self.link2, self.link_radius)
-        return ArmGeometry((0.0, y), -math.pi / 2, self.link1, self.link2, self.link_radius)
+        """The arm of ``owner``: its base beyond its own edge, centred, facing the table (one
+        instance per geometry and owner, so that cache keys holding it compare by identity)."""
+        return _table_arm(self, owner)
 
     def rest_configuration(self, owner: Owner) -> np.ndarray:
         """The arm's rest pose [rad]: hand just in front of the base, off the grid.

@@ -5,7 +5,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sharedtable.board import Cell, Owner, Slot
-from sharedtable.geometry import capsule_clearance, segment_distance
+from sharedtable.geometry import (
+    arm_clearance,
+    capsule_clearance,
+    points_clearance,
+    segment_distance,
+    segment_distance_xy,
+)
 
 
 def test_every_cell_and_slot_reachable_by_both_arms(layouts):
@@ -78,3 +84,44 @@ def test_rest_poses_are_off_the_grid_and_apart(layouts):
         g.rest_configuration(Owner.HUMAN),
     )
     assert c > 0.3
+
+
+points = st.tuples(st.floats(-1, 1), st.floats(-1, 1))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(points, min_size=4, max_size=4), st.sampled_from(["", "p", "q", "pq", "on"]))
+def test_scalar_segment_distance_equals_the_vectorised_one(pts, degenerate):
+    p0, p1, q0, q1 = pts
+    if "p" in degenerate:
+        p1 = p0
+    if "q" in degenerate:
+        q1 = q0
+    if degenerate == "on":  # an end of one segment on the other
+        q0 = (p0[0] + 0.3 * (p1[0] - p0[0]), p0[1] + 0.3 * (p1[1] - p0[1]))
+    d = segment_distance(*(np.array(x) for x in (p0, p1, q0, q1)))
+    assert abs(segment_distance_xy(p0, p1, q0, q1) - float(d)) < 1e-12
+
+
+configuration = st.tuples(st.floats(-1.5 * math.pi, 1.5 * math.pi), st.floats(0.15, 6.13))
+
+
+@settings(max_examples=300, deadline=None)
+@given(configuration, configuration)
+def test_arm_clearance_is_the_least_of_the_four_link_distances(qa, qb):
+    from sharedtable.layout import load_layout
+
+    g = load_layout("hard").geometry
+    rob, hum = g.arm(Owner.ROBOT), g.arm(Owner.HUMAN)
+    pa, pb = rob.points(*qa), hum.points(*qb)
+    d = min(segment_distance_xy(pa[i], pa[i + 1], pb[j], pb[j + 1]) for i in (0, 1) for j in (0, 1))
+    c = arm_clearance(rob, qa, hum, qb)
+    assert c == points_clearance(pa, pb, rob.radius, hum.radius) == d - rob.radius - hum.radius
+    assert abs(c - float(capsule_clearance(rob, np.array(qa), hum, np.array(qb)))) < 1e-12
+
+
+def test_an_arm_is_one_instance_per_geometry_and_owner(layouts):
+    from sharedtable.layout import load_layout
+
+    for owner in Owner:
+        assert layouts["hard"].geometry.arm(owner) is load_layout("hard").geometry.arm(owner)

@@ -25,6 +25,7 @@ The simulator reads a human's :class:`HumanTiming`; the symbolic game uses only 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -64,9 +65,7 @@ class HumanTiming:
 
     def arm(self, arm: ArmGeometry) -> ArmGeometry:
         """The human's arm under this model (its first joint limited for a plausible elbow)."""
-        if not self.elbow_in_front:
-            return arm
-        return dataclasses.replace(arm, q1_limits=(-ELBOW_IN_FRONT_Q1_RAD, ELBOW_IN_FRONT_Q1_RAD))
+        return _elbow_in_front(arm) if self.elbow_in_front else arm
 
     def reaction_delay(self, rng: np.random.Generator) -> float:
         """[s] one reaction delay."""
@@ -75,6 +74,13 @@ class HumanTiming:
     def speed_factor(self, rng: np.random.Generator) -> float:
         """One motion's speed factor (multiplies the joint speed limit)."""
         return _lognormal(rng, 1.0, self.speed_cv) if self.speed_cv > 0 else 1.0
+
+
+@functools.lru_cache(maxsize=64)
+def _elbow_in_front(arm: ArmGeometry) -> ArmGeometry:
+    """``arm`` with its first joint limited to +-:data:`ELBOW_IN_FRONT_Q1_RAD` (one instance per
+    arm, so that cache keys holding it compare by identity)."""
+    return dataclasses.replace(arm, q1_limits=(-ELBOW_IN_FRONT_Q1_RAD, ELBOW_IN_FRONT_Q1_RAD))
 
 
 def _lognormal(rng: np.random.Generator, mean: float, sd: float) -> float:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, segment_distance_pre, segment_distance_xy
+from sharedtable.geometry import ArmGeometry, arm_links, links_distance, segment_distance_pre
 from sharedtable.sim.planning.maps import Constraint
 
 # [m] bound on the difference between the scalar and the vectorised clearance (both exact to
@@ -34,8 +34,8 @@ class ArmObstacleChecker:
         self.margin = float(margin)
         # The obstacle's base, elbow and hand [m] by the scalar FK (the same floats as
         # ``other.fk``, whose cosines are the C library's: tested).
-        base, elbow, hand = other.points(float(self.q_other[0]), float(self.q_other[1]))
-        self._obs_py = [(base, elbow), (elbow, hand)]  # the obstacle's links, plain floats
+        pts = other.points(float(self.q_other[0]), float(self.q_other[1]))
+        self._obs_links = arm_links(pts)  # the obstacle's links, plain floats
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
@@ -90,15 +90,7 @@ class ArmObstacleChecker:
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of
         :meth:`clearance` (equal to round-off, about 1e-16 m)."""
-        base, elbow, hand = self.arm.points(q0, q1)
-        (s0, e0), (s1, e1) = self._obs_py
-        d = min(
-            segment_distance_xy(base, elbow, s0, e0),
-            segment_distance_xy(base, elbow, s1, e1),
-            segment_distance_xy(elbow, hand, s0, e0),
-            segment_distance_xy(elbow, hand, s1, e1),
-        )
-        return d - self._rr
+        return links_distance(arm_links(self.arm.points(q0, q1)), self._obs_links) - self._rr
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
         """Mask of configurations (..., 2) inside the limits and clear by ``margin``."""
