@@ -16,7 +16,6 @@ blocked by the robot is a model, chosen by name (``SimConfig.human_motion``):
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Protocol
 
 import numpy as np
@@ -108,7 +107,8 @@ class BackOffHuman:
             )
         if hum.traj is None:
             return None
-        return replace(self.phases.coast(hum), above_clearance_m=self.config.contact_margin_m)
+        cm = self.config.contact_margin_m
+        return Coast(hum.clock, True, hum.traj.duration, hum.traj, above_clearance_m=cm)
 
     def coasted(self, hum: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
         if self.backoff is not None and hum.phase.moving:

@@ -21,7 +21,8 @@ so from a step whose clearance is known exactly, the next ``k`` steps' clearance
 ``k`` times the two arms' reaches of it. They are skipped while that keeps them strictly
 inside the quiet interval and no lower than the smallest clearance seen so far (so the
 monitor's minimum is unchanged), with :data:`SLACK_M` to spare for round-off; otherwise the
-step's clearance is computed exactly (:func:`~sharedtable.geometry.points_clearance`).
+step's clearance is computed exactly (:func:`~sharedtable.geometry.points_clearance`, a
+still arm's links prepared once).
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sharedtable.geometry import ArmGeometry, points_clearance
+from sharedtable.geometry import ArmGeometry, arm_links, links_distance
 from sharedtable.sim.motion import ArmMotion, Coast
+from sharedtable.sim.trajectory import Trajectory
 
 HORIZON_STEPS = 4096  # control steps run ahead at most by one leap
 SLACK_M = 1e-9  # [m] margin of the skipping bound over round-off in positions and distances
@@ -50,11 +52,11 @@ class Leap:
     min_clearance_m: float  # [m] the smallest clearance the monitor observed in them
 
 
-def step_reach(arm: ArmGeometry, speed: float, dt: float) -> float:
-    """[m] how far any point of ``arm`` moves at most in one control step ``dt`` [s] along a
-    trajectory at joint speed ``speed`` [rad/s] (each joint changes by at most ``speed * dt``),
-    with a relative margin for round-off."""
-    return (arm.link1 + 2.0 * arm.link2) * speed * dt * (1.0 + 1e-6)
+def step_reach(arm: ArmGeometry, traj: Trajectory, clock_s: float, dt: float) -> float:
+    """[m] how far any point of ``arm`` moves at most in one control step ``dt`` [s] along
+    ``traj`` from its time ``clock_s`` [s] on, with a relative margin for round-off."""
+    rate = traj.rate_bound(arm.link1 + arm.link2, arm.link2, clock_s)
+    return rate * dt * (1.0 + 1e-6)
 
 
 def _moved(arm: ArmGeometry, qa: tuple[float, float], qb: tuple[float, float]) -> float:
@@ -107,15 +109,16 @@ def ordinary_steps(
     # covers a robot that would stand off its trajectory's point at its clock (never, tested).
     reach, spare = 0.0, SLACK_M
     if rtraj:
-        reach += step_reach(rarm, rtraj.speed, dt)
+        reach += step_reach(rarm, rtraj, rclock, dt)
         spare += _moved(rarm, rob.q, rtraj.at(rclock))
     if htraj:
-        reach += step_reach(harm, htraj.speed, dt)
-    rpts = rarm.points(*rob.q)  # the robot as the next step's clearance sees it
-    hpts = harm.points(*hum.q)
+        reach += step_reach(harm, htraj, hclock, dt)
+    rlinks = arm_links(rarm.points(*rob.q))  # the robot as the next step's clearance sees it
+    hlinks = arm_links(harm.points(*hum.q))
     known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
     ahead = 0
     low = math.inf  # the smallest clearance computed in the run
+    floor = max(lo, min_seen_m)  # a skipped step's clearance stays above this
     steps = 0
     while steps < HORIZON_STEPS and t < until:  # step ``steps + 1`` starts at ``t``
         hnext = hclock + h_dt
@@ -125,16 +128,18 @@ def ordinary_steps(
         ahead += 1
         bound = ahead * reach + spare
         # Skipped: certainly quiet, and no lower than the smallest clearance so far.
-        if not (known - bound > max(lo, min(low, min_seen_m)) and known + bound < hi):
+        if not (known - bound > floor and known + bound < hi):
             if rtraj and steps:
-                rpts = rarm.points(*rtraj.at(rclock))
+                rlinks = arm_links(rarm.points(*rtraj.at(rclock)))
             if htraj:
-                hpts = harm.points(*htraj.at(hnext))
-            c = points_clearance(rpts, hpts, ra, ha)
+                hlinks = arm_links(harm.points(*htraj.at(hnext)))
+            c = links_distance(rlinks, hlinks) - ra - ha  # = points_clearance
             if not lo < c < hi:
                 break
             known, ahead = c, 0
-            low = min(low, c)
+            if c < low:
+                low = c
+                floor = max(lo, min(low, min_seen_m))
         steps += 1
         t += dt
         hclock, rclock = hnext, rnext

@@ -55,3 +55,16 @@ class Trajectory:
         a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
         p0, p1 = ps[k - 1], ps[k]
         return (p0[0] + a * (p1[0] - p0[0]), p0[1] + a * (p1[1] - p0[1]))
+
+    def rate_bound(self, w1: float, w2: float, t: float) -> float:
+        """The largest ``w1 |dq1/dt| + w2 |dq2/dt|`` on the path from time ``t`` [s] on (0 once
+        it has ended): with ``w1 = l1 + l2`` and ``w2 = l2`` [m], how fast [m/s] any point of a
+        2-link arm may move along it."""
+        ts, ps = self._t, self._p
+        rate = 0.0
+        for k in range(max(1, bisect_left(ts, t, 1)), len(ts)):
+            dt = ts[k] - ts[k - 1]
+            if dt > 0.0:
+                (a0, a1), (b0, b1) = ps[k - 1], ps[k]
+                rate = max(rate, (w1 * abs(b0 - a0) + w2 * abs(b1 - a1)) / dt)
+        return rate
