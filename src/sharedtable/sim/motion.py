@@ -126,17 +126,26 @@ class MotionPlanner:
         self.rng = rng
         self.replans = 0
         self.planning_time_s = 0.0  # [s] wall-clock time spent planning
+        self._keep_out: dict[tuple, ArmObstacleChecker] = {}
 
     def checker(self, ag: ArmMotion, other: ArmMotion):
         """The obstacle constraint of ``ag``'s next motion."""
         margin = self.config.planning_margin_for(ag.owner is Owner.ROBOT)
         checker = ArmObstacleChecker(ag.arm, other.arm, np.array(other.q), margin)
         if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
-            keep_out = self.config.resume_distance_m + 0.005
-            checker = AllOf(
-                [checker, ArmObstacleChecker(ag.arm, other.arm, np.array(other.rest), keep_out)]
-            )
+            checker = AllOf([checker, self.keep_out(ag, other)])
         return checker.relaxed_for(np.array(ag.q))
+
+    def keep_out(self, ag: ArmMotion, other: ArmMotion) -> ArmObstacleChecker:
+        """``ag`` clear of ``other`` at rest by the resume distance (+5 mm); built once (a
+        checker is a pure function of its key)."""
+        key = (ag.arm, other.arm, other.rest)
+        if key not in self._keep_out:
+            margin = self.config.resume_distance_m + 0.005
+            self._keep_out[key] = ArmObstacleChecker(
+                ag.arm, other.arm, np.array(other.rest), margin
+            )
+        return self._keep_out[key]
 
     def goal_configs(self, ag: ArmMotion) -> list[np.ndarray]:
         """IK goals for the agent's current phase, preferred branch first

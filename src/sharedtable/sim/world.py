@@ -75,6 +75,7 @@ class World:
             human policy's ``timing``.
         fast_forward: let :meth:`step` jump over the control steps in which nothing can happen
             (same results; False: every step one by one, the reference).
+        model: the layout's conflict model, if the caller has it already (None: built).
     """
 
     name = "sim"
@@ -89,6 +90,7 @@ class World:
         log_steps: bool = False,
         human_timing: HumanTiming | None = None,
         fast_forward: bool = True,
+        model: ConflictModel | None = None,
     ) -> None:
         self.layout = layout
         self.human_timing = human_timing
@@ -96,8 +98,10 @@ class World:
         self.planner_name = planner
         self.planner = make_planner(planner, self.config)
         self.seed = seed
-        self.model = ConflictModel.for_layout(layout)
+        self.model = model or ConflictModel.for_layout(layout)
         self.geometry = layout.geometry
+        # [rad] each arm's rest configuration (pure geometry, computed once)
+        self.rest = {o: tuple(map(float, self.geometry.rest_configuration(o))) for o in Owner}
         self.log_steps = log_steps
         self.fast_forward = fast_forward
         self.reset()
@@ -127,8 +131,8 @@ class World:
                 o,
                 timing.arm(g.arm(o)) if o is Owner.HUMAN and timing else g.arm(o),
                 c.robot_joint_speed_rad_s if o is Owner.ROBOT else c.human_joint_speed_rad_s,
-                tuple(map(float, g.rest_configuration(o))),
-                tuple(map(float, g.rest_configuration(o))),
+                self.rest[o],
+                self.rest[o],
                 timing=self.human_timing if o is Owner.HUMAN else None,
             )
             for o in Owner
@@ -296,6 +300,7 @@ def simulate_episode(
         log_steps=log_steps,
         human_timing=human_policy.timing,
         fast_forward=fast_forward,
+        model=model,
     )
     episode = run_episode(world, robot_policy, human_policy, np.random.default_rng(seed))
     return world, episode
