@@ -245,7 +245,11 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
     else:
         band = (min(seen) - float(rng.uniform(0.0, 0.1)), math.inf)
     min_seen = float(rng.choice([math.inf, pick(), pick(), -1.0]))
-    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t)
+    last = None
+    if rng.random() < 0.5:  # the clearance of the step before, the robot then elsewhere
+        q_then = (rq[0] + float(rng.normal(0, 0.05)), rq[1] + float(rng.normal(0, 0.05)))
+        last = (arm_clearance(ROBOT, q_then, HUMAN, hq), q_then)
+    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last)
     steps, t_end, rclock, hclock, low = brute_force(
         rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096
     )

@@ -34,3 +34,22 @@ def test_trajectory_equals_its_numpy_definition(points, speed, times):
             a = (t - ts[k - 1]) / (ts[k] - ts[k - 1])
             want = tuple(p[k - 1] + a * (p[k] - p[k - 1]))
         assert traj.at(t) == want
+
+
+@given(
+    st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4)), min_size=1, max_size=6),
+    st.floats(0.3, 4.0),
+    st.floats(0.0, 1.0),
+    st.floats(0.001, 0.1),
+)
+def test_rate_bound_bounds_every_step_from_its_time_on(points, speed, start, dt):
+    """No step of ``dt`` from time ``t`` on moves ``w1 |dq1| + w2 |dq2|`` farther than
+    ``rate_bound * dt`` (to round-off)."""
+    traj = Trajectory(np.array(points, dtype=float), speed)
+    w1, w2 = 0.74, 0.37
+    t = start * traj.duration
+    rate = traj.rate_bound(w1, w2, t)
+    while t <= traj.duration:
+        (a0, a1), (b0, b1) = traj.at(t), traj.at(t + dt)
+        assert w1 * abs(b0 - a0) + w2 * abs(b1 - a1) <= rate * dt * (1 + 1e-9) + 1e-15
+        t += dt

@@ -74,6 +74,7 @@ def ordinary_steps(
     time_s: float,
     dt: float,
     max_time_s: float,
+    last: tuple[float, tuple[float, float]] | None = None,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -90,6 +91,9 @@ def ordinary_steps(
         time_s: world time now [s].
         dt: the control step [s].
         max_time_s: the episode's time limit [s].
+        last: the clearance [m] the monitor observed in the control step just executed, with
+            the robot's configuration [rad] it was measured at (the human has not moved
+            since); None if unknown. A bound from it may settle the first steps.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -105,17 +109,23 @@ def ordinary_steps(
     rarm, harm = rob.arm, hum.arm
     ra, ha = rarm.radius, harm.radius
     t, rclock, hclock = time_s, rc.clock_s, hc.clock_s
-    # Per step the clearance changes by at most the moving arms' reaches; ``spare`` also
-    # covers a robot that would stand off its trajectory's point at its clock (never, tested).
-    reach, spare = 0.0, SLACK_M
+    # Per step the clearance changes by at most the moving arms' reaches, plus ``spare``: how
+    # far the arms stood from where ``known`` was measured beyond that, and round-off. An arm
+    # off its trajectory's point at its clock (never: tested) is covered too.
+    reach, dev_r, dev_h = 0.0, 0.0, 0.0
     if rtraj:
         reach += step_reach(rarm, rtraj, rclock, dt)
-        spare += _moved(rarm, rob.q, rtraj.at(rclock))
+        dev_r = _moved(rarm, rob.q, rtraj.at(rclock))
     if htraj:
         reach += step_reach(harm, htraj, hclock, dt)
+        dev_h = _moved(harm, hum.q, htraj.at(hclock))
     rlinks = arm_links(rarm.points(*rob.q))  # the robot as the next step's clearance sees it
     hlinks = arm_links(harm.points(*hum.q))
     known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
+    spare = SLACK_M
+    if last is not None:  # measured one robot motion and ``ahead`` human steps before
+        known, q_then = last
+        spare += _moved(rarm, q_then, rob.q) + dev_r + dev_h
     ahead = 0
     low = math.inf  # the smallest clearance computed in the run
     floor = max(lo, min_seen_m)  # a skipped step's clearance stays above this
@@ -137,6 +147,7 @@ def ordinary_steps(
             if not lo < c < hi:
                 break
             known, ahead = c, 0
+            spare = SLACK_M + (dev_r if steps == 0 else 0.0)
             if c < low:
                 low = c
                 floor = max(lo, min(low, min_seen_m))

@@ -125,6 +125,7 @@ class World:
         self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]))
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()
+        self._last_clearance: tuple[float, tuple[float, float]] | None = None
         timing = self.human_timing
         self.agents = {
             o: ArmMotion(
@@ -192,11 +193,13 @@ class World:
         c, turn = self.config, self._turn
         if self.time_s >= c.max_episode_s:
             self.failed = True
+            self._last_clearance = None
             return float("nan")
         rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
         dt = c.control_step_s
         self._release(hum, self.human_motion.step(hum, rob, dt, self.time_s))
         cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
+        self._last_clearance = (cl, rob.q)  # for the next leap's first bound
         self.monitor.update(cl)
         if not (self.monitor.stopped if halt is None else halt):
             self._release(rob, self.phases.advance(rob, hum, dt, self.time_s))
@@ -252,6 +255,7 @@ class World:
             self.time_s,
             c.control_step_s,
             c.max_episode_s,
+            self._last_clearance,
         )
         if leap is None:
             return
