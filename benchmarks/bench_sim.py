@@ -1,8 +1,10 @@
 """Simulator benchmarks, side by side in one run: planners on the simulator's own queries,
-episodes against the symbolic game, and the exact planner's path cost against a finer grid.
+episodes against the symbolic game, the exact planner's path cost against a finer grid, and
+whole ``reproduce`` commands at 1 and 2 jobs.
 
-Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [--against SRC]``
-(``--profile`` prints cProfile's top entries of hard episodes instead).
+Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [--against SRC]
+[--parts planners,episodes,costs,reproduce] [--reproduce-runs N]`` (``--profile`` prints
+cProfile's top entries of hard episodes instead).
 
 Every measurement runs in fresh child processes (one per source tree and round, alternated), so
 ``--against SRC`` (the ``src`` of another checkout, e.g. a ``git worktree`` of an older commit)
@@ -23,6 +25,12 @@ first round only). Per child:
    grid, on the blocked queries both solve: the benchmark's set and 60 more seeded queries,
    for the default planner and (this tree) with corner cutting (``refine_rounds=2``).
 
+4. ``reproduce``: the command ``sharedtable reproduce --runs N --no-plots --no-animations
+   --jobs J --human closest`` run whole (interpreter start, imports, runner, results file and
+   summary) in a fresh process per tree, round and ``J`` in (1, 2), into a temporary folder:
+   wall time and runs (episodes) per second. A tree whose CLI has no ``--human`` option (before
+   the stochastic human became the default) runs its own default, the closest-first human.
+
 The episodes' metrics of the two trees are compared too (they should be identical).
 """
 
@@ -34,6 +42,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -42,6 +51,8 @@ import numpy as np
 HERE = Path(__file__).resolve()
 CONDITIONS = [(lay, rob) for lay in ("easy", "hard") for rob in ("task-oriented", "supportive")]
 PLANNERS = ("exact", "ompl-rrtstar", "ompl-rrtconnect")
+PARTS = ("planners", "episodes", "random", "costs", "reproduce")
+CLI = "from sharedtable.cli import main; main()"
 
 
 # ------------------------------------------------------------------ child: measurements
@@ -106,7 +117,8 @@ def blocked_queries(n: int, seed: int = 11) -> list:
 
 
 def episodes(seeds: int) -> dict:
-    """Per condition: [(sim wall [s], game wall [s], sim metrics)] per seed."""
+    """Per condition: [(sim wall [s], game wall [s], sim metrics, sim CPU [s], game CPU [s])]
+    per seed (CPU: this process's time, unaffected by other processes on a shared machine)."""
     from sharedtable.conflicts import ConflictModel
     from sharedtable.game import play
     from sharedtable.layout import load_layout
@@ -119,9 +131,9 @@ def episodes(seeds: int) -> dict:
         lay = load_layout(lay_name)
         rows = []
         for seed in range(seeds):
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             _, result = simulate_episode(lay, robot, "closest", "exact", seed)
-            t1 = time.perf_counter()
+            c1, t1 = time.process_time(), time.perf_counter()
             model = ConflictModel.for_layout(lay)
             play(
                 lay.state,
@@ -130,12 +142,36 @@ def episodes(seeds: int) -> dict:
                 model,
                 np.random.default_rng(seed),
             )
-            t2 = time.perf_counter()
-            # EpisodeMetrics, or an Episode holding them (trees with the turn kernel)
-            d = getattr(result, "metrics", result).as_dict()
-            metrics = {k: v for k, v in d.items() if k not in ("planning_time_s", "turn_log")}
-            rows.append((t1 - t0, t2 - t1, metrics))
+            c2, t2 = time.process_time(), time.perf_counter()
+            rows.append((t1 - t0, t2 - t1, _metrics(result), c1 - c0, c2 - c1))
         out[f"{lay_name}/{robot}"] = rows
+    return out
+
+
+def _metrics(result) -> dict:
+    """An episode's metrics without wall-clock fields (EpisodeMetrics, or an Episode holding
+    them in trees with the turn kernel)."""
+    d = getattr(result, "metrics", result).as_dict()
+    return {k: v for k, v in d.items() if k not in ("planning_time_s", "turn_log")}
+
+
+RANDOM_LAYOUTS = [f"random-2-{k}" for k in range(20)]
+
+
+def random_episodes() -> dict:
+    """Per random layout and robot (stochastic human, seed 0): (CPU [s], wall [s], metrics)."""
+    from sharedtable.layout import load_layout
+    from sharedtable.sim.world import simulate_episode
+
+    simulate_episode(load_layout("fig2"), "supportive", "closest", "exact", 0)  # imports
+    out = {}
+    for name in RANDOM_LAYOUTS:
+        lay = load_layout(name)
+        for robot in ("task-oriented", "supportive"):
+            c0, t0 = time.process_time(), time.perf_counter()
+            _, result = simulate_episode(lay, robot, "stochastic", "exact", 0)
+            c1, t1 = time.process_time(), time.perf_counter()
+            out[f"{name}/{robot}"] = (c1 - c0, t1 - t0, _metrics(result))
     return out
 
 
@@ -163,6 +199,8 @@ def child(spec: dict) -> dict:
     out: dict = {}
     if spec.get("episodes"):
         out["episodes"] = episodes(spec["episodes"])
+    if spec.get("random"):
+        out["random"] = random_episodes()
     if spec.get("planners"):
         qs = record_queries(spec["seeds"])
         step = 0.02
@@ -194,6 +232,51 @@ def run_child(src: Path, spec: dict) -> dict:
     return json.loads(res.stdout.splitlines()[-1])
 
 
+def reproduce_command(src: Path, runs: int, jobs: int, out: Path) -> list[str]:
+    """The whole ``reproduce`` command for a tree (``--human closest`` where it exists)."""
+    cmd = [sys.executable, "-c", CLI, "reproduce", "--runs", str(runs), "--no-plots"]
+    cmd += ["--no-animations", "--jobs", str(jobs), "--out", str(out)]
+    env = dict(os.environ, PYTHONPATH=str(src))
+    helps = subprocess.run(cmd[:4] + ["--help"], env=env, capture_output=True, text=True).stdout
+    return cmd + (["--human", "closest"] if "--human" in helps else [])
+
+
+def run_reproduce(src: Path, runs: int, jobs: int) -> float:
+    """Wall time [s] of one whole ``reproduce`` command of ``src`` into a fresh folder."""
+    env = dict(os.environ, PYTHONPATH=str(src))
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = reproduce_command(src, runs, jobs, Path(tmp) / "out")
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - t0
+    if res.returncode:
+        sys.exit(f"reproduce ({src}) failed:\n{res.stderr}")
+    return wall
+
+
+def report_reproduce(walls: dict[str, dict[int, list[float]]], runs: int) -> None:
+    names = list(walls)
+    n = 4 * runs  # the paper's 4 conditions (easy/hard x two robots), one human
+    print(
+        f"\n4. reproduce --runs {runs} --no-plots --no-animations --human closest, whole "
+        f"commands ({n} runs): wall [s] and runs/s, median over rounds"
+    )
+    head = "".join(f"{m + ': wall':>16s}{'runs/s':>8s}" for m in names)
+    print(f"{'jobs':8s}{head}" + ("   speed-up" if len(names) > 1 else ""))
+    for jobs in (1, 2):
+        cells = ""
+        for m in names:
+            w = med(walls[m][jobs])
+            cells += f"{w:16.2f}{n / w:8.1f}"
+        if len(names) > 1:
+            pairs = zip(walls[names[1]][jobs], walls[names[0]][jobs], strict=True)
+            cells += f"{med([a / b for a, b in pairs]):10.1f}x"
+        print(f"{jobs:<8d}{cells}")
+    for m in names:
+        one, two = med(walls[m][1]), med(walls[m][2])
+        print(f"   {m}: 1 -> 2 jobs {one / two:.2f}x")
+
+
 def med(xs) -> float:
     return statistics.median(xs) if len(xs) else float("nan")
 
@@ -206,6 +289,20 @@ def qps(rows, mask=None) -> float:
 
 
 def report(runs: dict[str, list[dict]]) -> None:
+    names = list(runs)
+    first = {n: runs[n][0] for n in names}
+    qs = first[names[0]]
+    if "queries" in qs:
+        report_planners(runs)
+    if "episodes" in qs:
+        report_episodes(runs)
+    if "random" in qs:
+        report_random(runs)
+    if any(first[n].get("costs") for n in names):
+        report_costs(runs)
+
+
+def report_planners(runs: dict[str, list[dict]]) -> None:
     names = list(runs)
     first = {n: runs[n][0] for n in names}
     qs = first[names[0]]
@@ -234,21 +331,30 @@ def report(runs: dict[str, list[dict]]) -> None:
                 solved = sum(np.isfinite(r[1]) for r in rounds[0])
                 cells += f"{med([qps(r) for r in rounds]):16.1f}{solved:7d}/{nb}"
             print(f"{planner:16s}{cells}")
+
+
+def report_episodes(runs: dict[str, list[dict]]) -> None:
+    names = list(runs)
+    first = {n: runs[n][0] for n in names}
     print(
-        "\n2. Episode wall time [ms], median over seeds then rounds; ratio = episode / game and "
-        "speed-up = against / this, each the median of the rounds' own ratios"
+        "\n2. Episode CPU time [ms] (the child process's own), median over seeds then rounds; "
+        "ratio = episode / game and speed-up = against / this, each the median of the rounds' "
+        "own ratios; wall = the same ratio by wall-clock time"
     )
-    head = "".join(f"{n + ': sim':>14s}{'game':>8s}{'ratio':>7s}" for n in names)
+    head = "".join(f"{n + ': sim':>14s}{'game':>8s}{'ratio':>7s}{'wall':>6s}" for n in names)
     print(f"{'condition':24s}{head}" + ("   speed-up" if len(names) > 1 else ""))
     for cond in first[names[0]]["episodes"]:
         cells = ""
         per_round = {}
         for n in names:
-            sim = [med([e[0] for e in r["episodes"][cond]]) for r in runs[n]]
-            game = [med([e[1] for e in r["episodes"][cond]]) for r in runs[n]]
+            sim = [med([e[3] for e in r["episodes"][cond]]) for r in runs[n]]
+            game = [med([e[4] for e in r["episodes"][cond]]) for r in runs[n]]
+            wsim = [med([e[0] for e in r["episodes"][cond]]) for r in runs[n]]
+            wgame = [med([e[1] for e in r["episodes"][cond]]) for r in runs[n]]
             per_round[n] = sim
             ratio = med([a / b for a, b in zip(sim, game, strict=True)])
-            cells += f"{1e3 * med(sim):14.1f}{1e3 * med(game):8.2f}{ratio:7.1f}"
+            wall = med([a / b for a, b in zip(wsim, wgame, strict=True)])
+            cells += f"{1e3 * med(sim):14.1f}{1e3 * med(game):8.2f}{ratio:7.1f}{wall:6.1f}"
         if len(names) > 1:
             pairs = zip(per_round[names[1]], per_round[names[0]], strict=True)
             cells += f"{med([a / b for a, b in pairs]):10.1f}x"
@@ -257,6 +363,36 @@ def report(runs: dict[str, list[dict]]) -> None:
         a, b = (first[n]["episodes"] for n in names)
         same = all([e[2] for e in a[c]] == [e[2] for e in b[c]] for c in a)
         print(f"   episode metrics identical in both trees: {same}")
+
+
+def report_random(runs: dict[str, list[dict]]) -> None:
+    names = list(runs)
+    print(
+        f"\n2b. Episodes on {RANDOM_LAYOUTS[0]} .. {RANDOM_LAYOUTS[-1]}, both robots, stochastic "
+        "human, seed 0: CPU time per episode [ms], medians over rounds"
+    )
+    print(
+        f"{'robot':16s}" + "".join(f"{n + ': median':>18s}{'mean':>8s}{'max':>8s}" for n in names)
+    )
+    for robot in ("task-oriented", "supportive", "both"):
+        cells = ""
+        for n in names:
+            per_round = [
+                [v[0] for k, v in r["random"].items() if robot == "both" or k.endswith(robot)]
+                for r in runs[n]
+            ]
+            cells += f"{1e3 * med([med(x) for x in per_round]):18.1f}"
+            cells += f"{1e3 * med([float(np.mean(x)) for x in per_round]):8.1f}"
+            cells += f"{1e3 * med([max(x) for x in per_round]):8.1f}"
+        print(f"{robot:16s}{cells}")
+    if len(names) > 1:
+        a, b = (runs[n][0]["random"] for n in names)
+        print(f"   episode metrics identical in both trees: {all(a[k][2] == b[k][2] for k in a)}")
+
+
+def report_costs(runs: dict[str, list[dict]]) -> None:
+    names = list(runs)
+    first = {n: runs[n][0] for n in names}
     print("\n3. Exact planner path cost / the same planner on 384 cells, blocked queries solved")
     for n in names:
         for variant, sets in first[n].get("costs", {}).items():
@@ -300,6 +436,8 @@ def main() -> None:
     ap.add_argument("--blocked", type=int, default=20)
     ap.add_argument("--against", type=Path, help="src directory of another tree to compare")
     ap.add_argument("--profile", type=int, metavar="N", help="profile N hard episodes")
+    ap.add_argument("--parts", default=",".join(PARTS), help="comma-separated parts to run")
+    ap.add_argument("--reproduce-runs", type=int, default=25, help="reproduce --runs N")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -313,19 +451,35 @@ def main() -> None:
         trees["against"] = args.against.resolve()
     for name, src in trees.items():
         print(f"{name}: {src}")
+    parts = set(args.parts.split(","))
+    if parts - set(PARTS):
+        sys.exit(f"unknown parts: {sorted(parts - set(PARTS))} (choose from {PARTS})")
     runs: dict[str, list[dict]] = {n: [] for n in trees}
+    walls: dict[str, dict[int, list[float]]] = {n: {1: [], 2: []} for n in trees}
     for k in range(args.rounds):
         for name, src in trees.items():
             spec = {
-                "episodes": args.episodes,
+                "episodes": args.episodes if "episodes" in parts else 0,
+                "random": "random" in parts,
                 "seeds": args.seeds,
-                "planners": list(PLANNERS) if k == 0 else ["exact"],  # OMPL: slow, once
+                # OMPL: slow, once
+                "planners": (list(PLANNERS) if k == 0 else ["exact"])
+                if "planners" in parts
+                else [],
                 "blocked": args.blocked,
-                "costs": [(args.blocked, 11), (60, 47)],
+                "costs": [(args.blocked, 11), (60, 47)] if "costs" in parts else [],
                 "refine_rounds": [0, 2] if name == "this" else [0],
             }
-            runs[name].append(run_child(src, spec))
-    report(runs)
+            if parts - {"reproduce"}:
+                runs[name].append(run_child(src, spec))
+        if "reproduce" in parts:
+            for jobs in (1, 2):
+                for name, src in trees.items():
+                    walls[name][jobs].append(run_reproduce(src, args.reproduce_runs, jobs))
+    if parts - {"reproduce"}:
+        report(runs)
+    if "reproduce" in parts:
+        report_reproduce(walls, args.reproduce_runs)
 
 
 if __name__ == "__main__":

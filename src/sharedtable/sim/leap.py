@@ -15,10 +15,11 @@ clocks are added one step at a time, the arms stand where the same
 :meth:`~sharedtable.sim.trajectory.Trajectory.at` of the same clock puts them, and every
 decision is taken on the same floats.
 
-Most steps need no clearance at all. Between two control steps no point of an arm moves
-farther than ``(l1 + l2)|dq1| + l2|dq2|``, at most :func:`step_reach` for an arm at its speed,
-so from a step whose clearance is known exactly, the next ``k`` steps' clearances lie within
-``k`` times the two arms' reaches of it. They are skipped while that keeps them strictly
+Most steps need no clearance at all. No point of an arm moves farther than
+``(l1 + l2)|dq1| + l2|dq2|`` for a joint change ``dq``, so along a trajectory at most
+:func:`step_reach` per control step, and from a step whose clearance is known exactly (computed
+in the run, or measured by the control step just executed) the next ``k`` steps' clearances lie
+within ``k`` times the two arms' reaches of it. They are skipped while that keeps them strictly
 inside the quiet interval and no lower than the smallest clearance seen so far (so the
 monitor's minimum is unchanged), with :data:`SLACK_M` to spare for round-off; otherwise the
 step's clearance is computed exactly (:func:`~sharedtable.geometry.points_clearance`, a
@@ -111,7 +112,7 @@ def ordinary_steps(
     t, rclock, hclock = time_s, rc.clock_s, hc.clock_s
     # Per step the clearance changes by at most the moving arms' reaches, plus ``spare``: how
     # far the arms stood from where ``known`` was measured beyond that, and round-off. An arm
-    # off its trajectory's point at its clock (never: tested) is covered too.
+    # off its trajectory's point at its clock is covered too (the bound does not assume it is on).
     reach, dev_r, dev_h = 0.0, 0.0, 0.0
     if rtraj:
         reach += step_reach(rarm, rtraj, rclock, dt)
