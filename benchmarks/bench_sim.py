@@ -3,24 +3,27 @@ episodes against the symbolic game, the exact planner's path cost against a fine
 whole ``reproduce`` commands at 1 and 2 jobs.
 
 Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [--against SRC]
-[--parts planners,episodes,costs,reproduce] [--reproduce-runs N]`` (``--profile`` prints
+[--parts planners,episodes,random,costs,reproduce] [--reproduce-runs N]`` (``--profile`` prints
 cProfile's top entries of hard episodes instead).
 
 Every measurement runs in fresh child processes (one per source tree and round, alternated), so
 ``--against SRC`` (the ``src`` of another checkout, e.g. a ``git worktree`` of an older commit)
 is measured under the same machine load as this tree; figures are medians over rounds (2 cores
 shared: timings are noisy, ratios side by side are what count; the OMPL backends run in the
-first round only). Per child:
+first round only). Times are CPU times of the measuring process (``time.process_time``: other
+processes' load does not inflate them), except where wall time is said. Per child:
 
 1. Planning queries: every query the simulator asked its planner in seeded ``hard`` episodes
    (both robot policies, exact planner), replayed in order through each backend with the
    planning caches cleared first (so repeats inside the set hit, as in an episode): queries per
    second over all of them and over those needing a search (straight line blocked). Then a
    seeded set of blocked queries (robot around the human's arm, ``tests/sim/test_planning.py``).
-2. Episodes: wall time of ``simulate_episode`` (exact planner) per condition (easy/hard x
-   task-oriented/supportive) and seed, and of the symbolic game (:func:`sharedtable.game.play`)
-   of the same policies and seeds; their ratio. One ``fig2`` episode first warms the imports
-   (caches stay warm across the episodes of a child, as in a worker of ``reproduce``).
+2. Episodes: CPU (and wall) time of ``simulate_episode`` (exact planner) per condition
+   (easy/hard x task-oriented/supportive) and seed, and of the symbolic game
+   (:func:`sharedtable.game.play`) of the same policies and seeds; their ratio. One ``fig2``
+   episode first warms the imports (caches stay warm across the episodes of a child, as in a
+   worker of ``reproduce``). ``random``: one episode per layout ``random-2-0`` ..
+   ``random-2-19`` and robot with the stochastic human (seed 0).
 3. Path cost of the exact planner (96 cells per joint) against the same planner on a 384-cell
    grid, on the blocked queries both solve: the benchmark's set and 60 more seeded queries,
    for the default planner and (this tree) with corner cutting (``refine_rounds=2``).
@@ -28,7 +31,8 @@ first round only). Per child:
 4. ``reproduce``: the command ``sharedtable reproduce --runs N --no-plots --no-animations
    --jobs J --human closest`` run whole (interpreter start, imports, runner, results file and
    summary) in a fresh process per tree, round and ``J`` in (1, 2), into a temporary folder:
-   wall time and runs (episodes) per second. A tree whose CLI has no ``--human`` option (before
+   wall time, runs (episodes) per wall second and the CPU time of the command and its worker
+   processes (``getrusage`` of the children). A tree whose CLI has no ``--human`` option (before
    the stochastic human became the default) runs its own default, the closest-first human.
 
 The episodes' metrics of the two trees are compared too (they should be identical).
@@ -39,6 +43,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -100,9 +105,9 @@ def replay(queries: list, planners) -> dict:
         _clear_planning_caches()
         rows = []
         for k, (start, goal, chk) in enumerate(queries):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             r = planner.plan(start, goal, chk, np.random.default_rng(k))
-            rows.append((time.perf_counter() - t0, r.cost))
+            rows.append((time.process_time() - t0, r.cost))
         out[name] = rows
     return out
 
@@ -187,9 +192,9 @@ def path_costs(sets: list[tuple[int, int]], refine_rounds: int) -> dict:
         rows = []
         for s, g, c in blocked_queries(n, seed):
             _clear_planning_caches()
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             cost = coarse.plan(s, g, c).cost
-            dt = time.perf_counter() - t0
+            dt = time.process_time() - t0
             rows.append((cost, fine.plan(s, g, c).cost, dt))
         out[f"{n} seeded at {seed}"] = rows
     return out
@@ -241,40 +246,50 @@ def reproduce_command(src: Path, runs: int, jobs: int, out: Path) -> list[str]:
     return cmd + (["--human", "closest"] if "--human" in helps else [])
 
 
-def run_reproduce(src: Path, runs: int, jobs: int) -> float:
-    """Wall time [s] of one whole ``reproduce`` command of ``src`` into a fresh folder."""
+def _children_cpu() -> float:
+    """[s] CPU time (user + system) of every finished child process (and theirs) so far."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_reproduce(src: Path, runs: int, jobs: int) -> tuple[float, float]:
+    """Wall time and CPU time (the command, its workers) [s] of one whole ``reproduce``
+    command of ``src`` into a fresh folder."""
     env = dict(os.environ, PYTHONPATH=str(src))
     with tempfile.TemporaryDirectory() as tmp:
         cmd = reproduce_command(src, runs, jobs, Path(tmp) / "out")
-        t0 = time.perf_counter()
+        c0, t0 = _children_cpu(), time.perf_counter()
         res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
     if res.returncode:
         sys.exit(f"reproduce ({src}) failed:\n{res.stderr}")
-    return wall
+    return wall, cpu
 
 
-def report_reproduce(walls: dict[str, dict[int, list[float]]], runs: int) -> None:
+def report_reproduce(walls: dict[str, dict[int, list[tuple[float, float]]]], runs: int) -> None:
     names = list(walls)
     n = 4 * runs  # the paper's 4 conditions (easy/hard x two robots), one human
     print(
         f"\n4. reproduce --runs {runs} --no-plots --no-animations --human closest, whole "
-        f"commands ({n} runs): wall [s] and runs/s, median over rounds"
+        f"commands ({n} runs): wall time [s], runs per wall second, CPU time of the command and "
+        "its workers [s]; medians over rounds, speed-ups the median of the rounds' own ratios"
     )
-    head = "".join(f"{m + ': wall':>16s}{'runs/s':>8s}" for m in names)
-    print(f"{'jobs':8s}{head}" + ("   speed-up" if len(names) > 1 else ""))
+    head = "".join(f"{m + ': wall':>16s}{'runs/s':>8s}{'cpu':>8s}" for m in names)
+    speed = "  speed-up wall   cpu" if len(names) > 1 else ""
+    print(f"{'jobs':8s}{head}{speed}")
     for jobs in (1, 2):
         cells = ""
         for m in names:
-            w = med(walls[m][jobs])
-            cells += f"{w:16.2f}{n / w:8.1f}"
+            w = med([x[0] for x in walls[m][jobs]])
+            cells += f"{w:16.2f}{n / w:8.1f}{med([x[1] for x in walls[m][jobs]]):8.2f}"
         if len(names) > 1:
-            pairs = zip(walls[names[1]][jobs], walls[names[0]][jobs], strict=True)
-            cells += f"{med([a / b for a, b in pairs]):10.1f}x"
+            pairs = list(zip(walls[names[1]][jobs], walls[names[0]][jobs], strict=True))
+            cells += f"{med([a[0] / b[0] for a, b in pairs]):15.1f}x"
+            cells += f"{med([a[1] / b[1] for a, b in pairs]):5.1f}x"
         print(f"{jobs:<8d}{cells}")
     for m in names:
-        one, two = med(walls[m][1]), med(walls[m][2])
-        print(f"   {m}: 1 -> 2 jobs {one / two:.2f}x")
+        one, two = (med([x[0] for x in walls[m][j]]) for j in (1, 2))
+        print(f"   {m}: 1 -> 2 jobs {one / two:.2f}x (wall)")
 
 
 def med(xs) -> float:
@@ -310,7 +325,7 @@ def report_planners(runs: dict[str, list[dict]]) -> None:
     n_q = len(search)
     print(
         f"\n1. Planning queries: {n_q} recorded from seeded hard episodes "
-        f"({int(search.sum())} need a search); queries per second, replayed with caches cleared"
+        f"({int(search.sum())} need a search); queries per CPU second, replayed with caches cleared"
     )
     head = "".join(f"{n + ': all':>16s}{'search':>10s}" for n in names)
     print(f"{'planner':16s}{head}")
@@ -404,7 +419,7 @@ def report_costs(runs: dict[str, list[dict]]) -> None:
                 print(
                     f"   {n:8s} {variant:16s} {label:16s} {int(ok.sum()):3d} solved: median "
                     f"{np.median(ratio):.4f}, max {ratio.max():.4f}; planning median "
-                    f"{1e3 * med(ms):.1f} ms (cold caches)"
+                    f"{1e3 * med(ms):.1f} ms CPU (cold caches)"
                 )
 
 
@@ -455,7 +470,7 @@ def main() -> None:
     if parts - set(PARTS):
         sys.exit(f"unknown parts: {sorted(parts - set(PARTS))} (choose from {PARTS})")
     runs: dict[str, list[dict]] = {n: [] for n in trees}
-    walls: dict[str, dict[int, list[float]]] = {n: {1: [], 2: []} for n in trees}
+    walls: dict[str, dict[int, list[tuple[float, float]]]] = {n: {1: [], 2: []} for n in trees}
     for k in range(args.rounds):
         for name, src in trees.items():
             spec = {
