@@ -246,9 +246,12 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
         band = (min(seen) - float(rng.uniform(0.0, 0.1)), math.inf)
     min_seen = float(rng.choice([math.inf, pick(), pick(), -1.0]))
     last = None
-    if rng.random() < 0.5:  # the clearance of the step before, the robot then elsewhere
-        q_then = (rq[0] + float(rng.normal(0, 0.05)), rq[1] + float(rng.normal(0, 0.05)))
-        last = (arm_clearance(ROBOT, q_then, HUMAN, hq), q_then)
+    if rng.random() < 0.5:  # the clearance of the step before, the arms then elsewhere
+        rq_then = (rq[0] + float(rng.normal(0, 0.05)), rq[1] + float(rng.normal(0, 0.05)))
+        hq_then = hq
+        if rng.random() < 0.3:
+            hq_then = (hq[0] + float(rng.normal(0, 0.05)), hq[1] + float(rng.normal(0, 0.05)))
+        last = (arm_clearance(ROBOT, rq_then, HUMAN, hq_then), rq_then, hq_then)
     got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last)
     steps, t_end, rclock, hclock, low = brute_force(
         rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096

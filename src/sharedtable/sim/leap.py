@@ -75,7 +75,7 @@ def ordinary_steps(
     time_s: float,
     dt: float,
     max_time_s: float,
-    last: tuple[float, tuple[float, float]] | None = None,
+    last: tuple[float, tuple[float, float], tuple[float, float]] | None = None,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -93,8 +93,8 @@ def ordinary_steps(
         dt: the control step [s].
         max_time_s: the episode's time limit [s].
         last: the clearance [m] the monitor observed in the control step just executed, with
-            the robot's configuration [rad] it was measured at (the human has not moved
-            since); None if unknown. A bound from it may settle the first steps.
+            the robot's and the human's configurations [rad] it was measured at; None if
+            unknown. A bound from it may settle the first steps.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -124,9 +124,9 @@ def ordinary_steps(
     hlinks = arm_links(harm.points(*hum.q))
     known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
     spare = SLACK_M
-    if last is not None:  # measured one robot motion and ``ahead`` human steps before
-        known, q_then = last
-        spare += _moved(rarm, q_then, rob.q) + dev_r + dev_h
+    if last is not None:  # measured before the arms' last motions
+        known, rq_then, hq_then = last
+        spare += _moved(rarm, rq_then, rob.q) + _moved(harm, hq_then, hum.q) + dev_r + dev_h
     ahead = 0
     low = math.inf  # the smallest clearance computed in the run
     floor = max(lo, min_seen_m)  # a skipped step's clearance stays above this

@@ -125,7 +125,7 @@ class World:
         self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]))
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()
-        self._last_clearance: tuple[float, tuple[float, float]] | None = None
+        self._last_clearance: tuple[float, tuple, tuple] | None = None
         timing = self.human_timing
         self.agents = {
             o: ArmMotion(
@@ -199,7 +199,7 @@ class World:
         dt = c.control_step_s
         self._release(hum, self.human_motion.step(hum, rob, dt, self.time_s))
         cl = arm_clearance(rob.arm, rob.q, hum.arm, hum.q)
-        self._last_clearance = (cl, rob.q)  # for the next leap's first bound
+        self._last_clearance = (cl, rob.q, hum.q)  # for the next leap's first bound
         self.monitor.update(cl)
         if not (self.monitor.stopped if halt is None else halt):
             self._release(rob, self.phases.advance(rob, hum, dt, self.time_s))
