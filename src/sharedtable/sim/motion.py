@@ -11,6 +11,7 @@ with no solution is retried after ``replan_wait_s``.
 from __future__ import annotations
 
 import enum
+import math
 import time
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry
 from sharedtable.policies.human import HumanTiming
 from sharedtable.sim.config import SimConfig
+from sharedtable.sim.goals import phase_goals, rest_goals
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.trajectory import Trajectory
 
@@ -78,6 +80,30 @@ class ArmMotion:
         self.retry_at = -1.0
 
 
+@dataclass(frozen=True)
+class Coast:
+    """What an arm does over the coming control steps as long as nothing happens: the input of
+    the event-to-event time advance (:mod:`sharedtable.sim.leap`).
+
+    Each control step adds the step to the arm's phase ``clock`` (when ``advances``); on a
+    trajectory the arm is then at ``traj.at(clock)``, else it stands still. Something happens
+    (an event, which the step-by-step path executes) at the step whose clock reaches ``end_s``
+    (within the phase machine's 1e-9 s), at the first step starting at world time
+    ``until_time_s`` or later (a planning retry), and at a step after which the arms'
+    clearance is not above ``above_clearance_m`` (a model's own rule for its steps).
+    """
+
+    clock_s: float = 0.0  # [s] the phase clock now
+    advances: bool = False  # the clock advances by one control step per step
+    end_s: float = math.inf  # [s] the clock at which the phase ends
+    traj: Trajectory | None = None  # the path followed (None: standing still)
+    until_time_s: float = math.inf  # [s] world time from which a step is an event
+    above_clearance_m: float = -math.inf  # [m] steps are ordinary while clearance stays above
+
+
+STILL = Coast()  # an arm that does nothing over the coming steps (waiting, or held by safety)
+
+
 class MotionPlanner:
     """Plans each moving phase of either arm around the other (one planner, one stream).
 
@@ -100,39 +126,40 @@ class MotionPlanner:
         self.rng = rng
         self.replans = 0
         self.planning_time_s = 0.0  # [s] wall-clock time spent planning
+        self._keep_out: dict[tuple, ArmObstacleChecker] = {}
 
     def checker(self, ag: ArmMotion, other: ArmMotion):
         """The obstacle constraint of ``ag``'s next motion."""
         margin = self.config.planning_margin_for(ag.owner is Owner.ROBOT)
         checker = ArmObstacleChecker(ag.arm, other.arm, np.array(other.q), margin)
         if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
-            keep_out = self.config.resume_distance_m + 0.005
-            checker = AllOf(
-                [checker, ArmObstacleChecker(ag.arm, other.arm, np.array(other.rest), keep_out)]
-            )
+            checker = AllOf([checker, self.keep_out(ag, other)])
         return checker.relaxed_for(np.array(ag.q))
 
+    def keep_out(self, ag: ArmMotion, other: ArmMotion) -> ArmObstacleChecker:
+        """``ag`` clear of ``other`` at rest by the resume distance (+5 mm); built once (a
+        checker is a pure function of its key)."""
+        key = (ag.arm, other.arm, other.rest)
+        if key not in self._keep_out:
+            margin = self.config.resume_distance_m + 0.005
+            self._keep_out[key] = ArmObstacleChecker(
+                ag.arm, other.arm, np.array(other.rest), margin
+            )
+        return self._keep_out[key]
+
     def goal_configs(self, ag: ArmMotion) -> list[np.ndarray]:
-        """IK goals for the agent's current phase, preferred branch first."""
+        """IK goals for the agent's current phase, preferred branch first
+        (:func:`~sharedtable.sim.goals.phase_goals`)."""
         if ag.phase is Phase.RETRACT:
             return [np.array(ag.rest)]
         loc = ag.action.source if ag.phase is Phase.REACH else ag.action.target
-        xy = self.geometry.location_xy(loc)
-        q_now = np.array(ag.q)
-        pref = ag.arm.choose_ik(xy, reference=q_now)
-        sols = [pref] + [s for s in ag.arm.ik(xy) if not np.allclose(s, pref)]
-        goals = []
-        for s in sols:  # each branch: its windings, the one nearest the current q1 first
-            goals += sorted(ag.arm.ik_variants(s), key=lambda v: abs(v[0] - q_now[0]))
-        return goals
+        return phase_goals(ag.arm, self.geometry.location_xy(loc), ag.q)
 
     def rest_goals(self, ag: ArmMotion) -> list[np.ndarray]:
         """Rest = the rest *hand position*, on whichever elbow branch (and winding) is nearest
-        the current configuration: retracting never flips the elbow."""
-        q_now = np.array(ag.q)
-        hand = ag.arm.hand(np.array(ag.rest))
-        goals = [v for s in ag.arm.ik(hand) for v in ag.arm.ik_variants(s)]
-        return sorted(goals, key=lambda v: float(np.sum((v - q_now) ** 2)))
+        the current configuration: retracting never flips the elbow
+        (:func:`~sharedtable.sim.goals.rest_goals`)."""
+        return rest_goals(ag.arm, ag.rest, ag.q)
 
     def first_path(self, start, goals, checker):
         """The first goal's successful plan, or the last failure (None without goals)."""
@@ -200,13 +227,7 @@ class PhaseMachine:
             return None
         if ag.phase.dwelling:
             ag.clock += dt
-            c = self.config
-            dwell = {
-                Phase.REACT: ag.react_s,
-                Phase.GRASP: c.grasp_dwell_s,
-                Phase.RELEASE: c.release_dwell_s,
-            }[ag.phase]
-            if ag.clock >= dwell - 1e-9:
+            if ag.clock >= self.dwell_s(ag) - 1e-9:
                 return self._phase_done(ag, other, now)
             return None
         if ag.traj is None:
@@ -219,6 +240,30 @@ class PhaseMachine:
             ag.q = ag.traj.at(ag.traj.duration)
             return self._phase_done(ag, other, now)
         return None
+
+    def dwell_s(self, ag: ArmMotion) -> float:
+        """[s] how long ``ag``'s current (dwelling) phase stands still."""
+        c = self.config
+        if ag.phase is Phase.REACT:
+            return ag.react_s
+        return c.grasp_dwell_s if ag.phase is Phase.GRASP else c.release_dwell_s
+
+    def coast(self, ag: ArmMotion) -> Coast:
+        """What :meth:`advance` does to ``ag`` over the coming steps until its next event."""
+        if ag.phase is Phase.WAITING:
+            return STILL
+        if ag.phase.dwelling:
+            return Coast(ag.clock, True, self.dwell_s(ag))
+        if ag.traj is None:  # a blocked query, retried at ``retry_at``
+            return Coast(until_time_s=ag.retry_at)
+        return Coast(ag.clock, True, ag.traj.duration, ag.traj)
+
+    def coasted(self, ag: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
+        """The world jumped over ordinary steps of ``coast`` (:meth:`coast`): the clock [s] and
+        configuration [rad] they ended with."""
+        if coast.advances:
+            ag.clock = clock_s
+            ag.q = q
 
     def _phase_done(self, ag: ArmMotion, other: ArmMotion, now: float) -> str | None:
         if ag.phase is Phase.REACT:
