@@ -22,7 +22,6 @@ from scipy.special import ndtri
 
 from sharedtable.board import Cell, Owner
 from sharedtable.geometry import TableGeometry
-from sharedtable.perception.arm import planar_arm_capsules
 from sharedtable.perception.synthetic import (
     BLOCK_BGR,
     ROBOT_ARM_BGR,
@@ -36,6 +35,7 @@ from sharedtable.perception.synthetic import (
     _rect,
     capsule_polygon,
     glove_clearance,
+    robot_arm,
 )
 
 NOISE_LEVELS = 256
@@ -123,24 +123,8 @@ class VideoRenderer:
             poly = _rect(b.xy[0], b.xy[1], b.side / 2, b.side / 2, b.angle)
             block_polys.append(poly)
             _fill(img, hk, [poly], self._colour(b.id, b.owner))
-        if scene.robot_capsules is not None:
-            robot_q = None
-            capsules = (
-                np.asarray(scene.robot_capsules[0], float),
-                np.asarray(scene.robot_capsules[1]),
-            )
-        else:
-            robot_q = (
-                np.asarray(scene.robot_q, float)
-                if scene.robot_q is not None
-                else g.rest_configuration(Owner.ROBOT)
-            )
-            capsules = planar_arm_capsules(g, robot_q)
+        robot_q, capsules, robot_polys = robot_arm(scene, g)
         occluder = np.zeros((h, w), np.uint8)
-        robot_polys = [
-            capsule_polygon(seg[0], seg[1], r * 0.9)
-            for seg, r in zip(capsules[0], capsules[1], strict=True)
-        ]
         _fill(img, hk, robot_polys, ROBOT_ARM_BGR)
         _fill(occluder, hk, robot_polys, 255)
         segs = np.zeros((0, 2, 2))

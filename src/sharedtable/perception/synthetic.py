@@ -190,6 +190,29 @@ def capsule_polygon(p0: np.ndarray, p1: np.ndarray, r: float, n: int = 10) -> np
     )
 
 
+def robot_arm(
+    scene: Scene, geometry: TableGeometry
+) -> tuple[np.ndarray | None, RobotCapsules, list[np.ndarray]]:
+    """The robot arm a scene shows: its planar joint angles [rad] (None when the scene gives
+    another robot's capsules), its link capsules on the table plane [m], and the polygons drawn
+    for them [m] (radius shrunk to 90%, the arm's visible outline)."""
+    if scene.robot_capsules is not None:
+        robot_q = None
+        capsules = (np.asarray(scene.robot_capsules[0], float), np.asarray(scene.robot_capsules[1]))
+    else:
+        robot_q = (
+            np.asarray(scene.robot_q, float)
+            if scene.robot_q is not None
+            else geometry.rest_configuration(Owner.ROBOT)
+        )
+        capsules = planar_arm_capsules(geometry, robot_q)
+    polys = [
+        capsule_polygon(seg[0], seg[1], r * 0.9)
+        for seg, r in zip(capsules[0], capsules[1], strict=True)
+    ]
+    return robot_q, capsules, polys
+
+
 def scene_from_board(
     state: BoardState, geometry: TableGeometry, rng: np.random.Generator | None = None
 ) -> Scene:
@@ -311,21 +334,8 @@ def render(
         base = np.array(BLOCK_BGR[b.owner], float) * rng.uniform(0.85, 1.1)
         _fill(img, hm, [poly], tuple(int(v) for v in np.clip(base, 0, 255)))
     # Robot arm (grey): the planar arm at robot_q, or the given capsules.
-    if scene.robot_capsules is not None:
-        robot_q = None
-        capsules = (np.asarray(scene.robot_capsules[0], float), np.asarray(scene.robot_capsules[1]))
-    else:
-        robot_q = (
-            np.asarray(scene.robot_q, float)
-            if scene.robot_q is not None
-            else geometry.rest_configuration(Owner.ROBOT)
-        )
-        capsules = planar_arm_capsules(geometry, robot_q)
+    robot_q, capsules, robot_polys = robot_arm(scene, geometry)
     occluder = np.zeros((h, w), np.uint8)
-    robot_polys = [
-        capsule_polygon(seg[0], seg[1], r * 0.9)
-        for seg, r in zip(capsules[0], capsules[1], strict=True)
-    ]
     _fill(img, hm, robot_polys, ROBOT_ARM_BGR)
     _fill(occluder, hm, robot_polys, 255)
     # Glove: shadow first, then the arm.
