@@ -13,6 +13,9 @@ fits:
 * the ``surrogate``'s Poisson regression (maximum likelihood, scipy), with a 5-fold
   cross-validation by layout against the conflict model (Poisson deviance, AUC of "a stop").
 
+The human's poses (time model, surrogate features) are those of the arm the stochastic human
+moves, its first joint limited (elbow in front, since commit 2f177a4), as the planner poses it.
+
 ``--write`` rewrites ``src/sharedtable/policies/planned_fit.py`` with the fitted constants.
 """
 
@@ -113,7 +116,9 @@ def main() -> None:
 
     from sharedtable.conflicts import ConflictModel
     from sharedtable.layout import load_layout
-    from sharedtable.policies.interference import N_FEATURES, pair_features
+    from sharedtable.board import Owner
+    from sharedtable.policies.human import StochasticHuman
+    from sharedtable.policies.interference import N_FEATURES, pair_features, pose_clearance
     from sharedtable.policies.time_model import TimeModel, TimeParams
     from sharedtable.random_layout import expand
 
@@ -124,7 +129,11 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
         df = pd.DataFrame([r for rows in pool.map(collect, tasks) for r in rows])
     geometry = load_layout(names[0]).geometry
-    unit = TimeModel(geometry, TimeParams(robot_travel_scale=1.0, human_travel_scale=1.0), 0.0)
+    # the human's arm as the simulated (stochastic) human moves it, as the planner poses it
+    human_arm = StochasticHuman(ConflictModel(geometry)).timing.arm(geometry.arm(Owner.HUMAN))
+    unit = TimeModel(
+        geometry, TimeParams(robot_travel_scale=1.0, human_travel_scale=1.0), 0.0, human_arm
+    )
     both = df[(df.r_src >= 0) & (df.h_src >= 0)].reset_index(drop=True)
     # --- time model: travel scales on turns without a stop
     free = df[df.stops == 0]
@@ -149,7 +158,7 @@ def main() -> None:
         return float(1 - np.sum((meas - pred) ** 2) / np.sum((meas - meas.mean()) ** 2))
 
     # --- interference
-    clearance = ConflictModel(geometry, "pose-overlap").clearance
+    clearance = pose_clearance(geometry, human_arm)
     scale = 0.15
     X = np.array(
         [

@@ -28,7 +28,7 @@ from collections.abc import Callable
 import numpy as np
 
 from sharedtable.board import Block, BoardState, Cell, Location, Owner, Slot
-from sharedtable.geometry import TableGeometry, capsule_clearance, segment_distance
+from sharedtable.geometry import ArmGeometry, TableGeometry, capsule_clearance, segment_distance
 from sharedtable.registry import Registry
 
 ClearanceFn = Callable[[TableGeometry, list[Location], list[Location]], np.ndarray]
@@ -41,12 +41,19 @@ def all_locations(geometry: TableGeometry) -> list[Location]:
     return cells + [Slot(k + 1) for k in range(len(geometry.slot_columns))]
 
 
-def reach_poses(geometry: TableGeometry, owner: Owner, locations: list[Location]) -> np.ndarray:
+def reach_poses(
+    geometry: TableGeometry,
+    owner: Owner,
+    locations: list[Location],
+    arm: ArmGeometry | None = None,
+) -> np.ndarray:
     """The IK configuration (n, 2) [rad] of ``owner``'s arm reaching each location from rest.
 
-    Unreachable locations get NaN rows.
+    ``arm``: the arm to pose (default ``geometry.arm(owner)``; e.g. a human arm with a limited
+    first joint, :meth:`sharedtable.policies.human.HumanTiming.arm`). Unreachable locations get
+    NaN rows.
     """
-    arm = geometry.arm(owner)
+    arm = geometry.arm(owner) if arm is None else arm
     rest = geometry.rest_configuration(owner)
     out = np.full((len(locations), 2), np.nan)
     for i, loc in enumerate(locations):

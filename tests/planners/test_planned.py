@@ -60,6 +60,27 @@ def test_time_model_defaults_are_the_simulators():
     assert (t.grasp_dwell_s, t.release_dwell_s) == (s.grasp_dwell_s, s.release_dwell_s)
 
 
+def test_models_pose_the_human_as_the_human_model_moves_it():
+    """The stochastic human keeps its elbow in front (a limited first joint): the planner's
+    time model and surrogate pose that arm; the closest human has the arm's full range."""
+    from sharedtable.conflicts import all_locations, reach_poses
+    from sharedtable.policies.human import ELBOW_IN_FRONT_Q1_RAD
+
+    model = ConflictModel.for_layout(load_layout("fig2"))
+    g = model.geometry
+    stoch = make_robot_policy("planned", model, {})
+    full = make_robot_policy("planned", model, {"human": "closest"})
+    q = reach_poses(g, Owner.HUMAN, all_locations(g), stoch.human.timing.arm(g.arm(Owner.HUMAN)))
+    assert np.all(np.abs(q[:, 0]) <= ELBOW_IN_FRONT_Q1_RAD + 1e-9)
+    a, b = stoch.times.travel_table(Owner.HUMAN), full.times.travel_table(Owner.HUMAN)
+    assert not np.allclose(a, b)  # some locations need another elbow branch
+    np.testing.assert_allclose(
+        stoch.times.travel_table(Owner.ROBOT), full.times.travel_table(Owner.ROBOT)
+    )
+    assert not np.allclose(stoch.interference.clearance, full.interference.clearance)
+    np.testing.assert_allclose(full.interference.clearance, model.clearance)
+
+
 @pytest.mark.parametrize("layout", LAYOUTS)
 def test_feasible_and_deterministic(layout):
     opts = {"budget_expansions": 40, "horizon": 3}

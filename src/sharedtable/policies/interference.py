@@ -17,6 +17,10 @@ expects in that turn. Two registered predictors (:data:`INTERFERENCE_MODELS`):
     the conflict model does not (the conflict model misses about 40% of the turns with a stop,
     ``docs/reproduction.md``).
 
+The surrogate poses the human's arm as the simulated human moves it (``human_arm``: the
+stochastic human keeps its elbow in front, :meth:`sharedtable.policies.human.HumanTiming.arm`);
+the conflict model is the layout's and poses the arm model's full range.
+
 Both answer for location indices of :func:`sharedtable.conflicts.all_locations` and cache
 their answers, so a query in the planner's inner loop is a dictionary lookup.
 """
@@ -27,7 +31,9 @@ import math
 
 import numpy as np
 
-from sharedtable.conflicts import ConflictModel, all_locations
+from sharedtable.board import Owner
+from sharedtable.conflicts import ConflictModel, all_locations, reach_poses
+from sharedtable.geometry import ArmGeometry, TableGeometry, capsule_clearance
 from sharedtable.policies import planned_fit
 from sharedtable.registry import Registry
 
@@ -37,6 +43,19 @@ N_FEATURES = 4
 def hinge(clearance_m: float | np.ndarray, scale_m: float) -> float | np.ndarray:
     """``max(0, 1 - c / scale_m)``: 1 when the arms touch, 0 from ``scale_m`` apart."""
     return np.maximum(0.0, 1.0 - np.asarray(clearance_m) / scale_m)
+
+
+def pose_clearance(geometry: TableGeometry, human_arm: ArmGeometry | None = None) -> np.ndarray:
+    """``[robot location, human location]`` pose-overlap clearance [m] over every location.
+
+    As the conflict model's ``pose-overlap`` clearance, but with the human posed by
+    ``human_arm`` (default: the geometry's arm, which gives the conflict model's matrix).
+    """
+    locs = all_locations(geometry)
+    ha = geometry.arm(Owner.HUMAN) if human_arm is None else human_arm
+    qr = reach_poses(geometry, Owner.ROBOT, locs)
+    qh = reach_poses(geometry, Owner.HUMAN, locs, ha)
+    return capsule_clearance(geometry.arm(Owner.ROBOT), qr[:, None, :], ha, qh[None, :, :])
 
 
 def pair_features(
@@ -58,8 +77,8 @@ def pair_features(
 class ConflictInterference:
     """``conflict``: the conflict model's pair prediction, as expected stops."""
 
-    def __init__(self, model: ConflictModel) -> None:
-        self.model = model
+    def __init__(self, model: ConflictModel, human_arm: ArmGeometry | None = None) -> None:
+        self.model = model  # the layout's model (``human_arm`` is not used)
         self._locs = all_locations(model.geometry)
         self._cache: dict[tuple[int, int, int, int], float] = {}
         self.stops_free, self.stops_conflict = planned_fit.CONFLICT_STOPS
@@ -79,13 +98,16 @@ class ConflictInterference:
 class SurrogateInterference:
     """``surrogate``: a Poisson regression of the simulator's stops (module docstring)."""
 
-    def __init__(self, model: ConflictModel) -> None:
-        pose = (
-            model
-            if model.model == "pose-overlap"
-            else ConflictModel(model.geometry, "pose-overlap", model.distance_m)
-        )
-        self.clearance = pose.clearance
+    def __init__(self, model: ConflictModel, human_arm: ArmGeometry | None = None) -> None:
+        if human_arm is None or human_arm == model.geometry.arm(Owner.HUMAN):
+            pose = (
+                model
+                if model.model == "pose-overlap"
+                else ConflictModel(model.geometry, "pose-overlap", model.distance_m)
+            )
+            self.clearance = pose.clearance
+        else:
+            self.clearance = pose_clearance(model.geometry, human_arm)
         self.scale_m = planned_fit.SURROGATE_SCALE_M
         self.coef = np.array(planned_fit.SURROGATE_COEF, dtype=float)
         self._cache: dict[tuple[int, int, int, int], float] = {}

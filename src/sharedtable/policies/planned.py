@@ -149,10 +149,12 @@ class PlannedRobot:
         self.options = o = options or PlannedOptions()
         self.model = model
         self.human = make_human_policy(o.human, model, o.human_options)
-        self.times = TimeModel(model.geometry, o.time, self.human.timing.reaction_mean_s)
-        self.interference = INTERFERENCE_MODELS.get(o.interference)(model)
-        self.stats = SearchStats()
         g = model.geometry
+        # the human's arm as the human model moves it (the stochastic human's elbow stays in front)
+        human_arm = self.human.timing.arm(g.arm(Owner.HUMAN))
+        self.times = TimeModel(g, o.time, self.human.timing.reaction_mean_s, human_arm)
+        self.interference = INTERFERENCE_MODELS.get(o.interference)(model, human_arm)
+        self.stats = SearchStats()
         self._n_cells = g.rows * g.cols
         base = np.array(g.arm(Owner.HUMAN).base_xy)
         self._human_reach = [

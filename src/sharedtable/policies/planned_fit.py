@@ -5,8 +5,8 @@ The fit's report is in ``docs/planners.md``.
 """
 
 TUNING_SET = "random:50:1"
-ROBOT_TRAVEL_SCALE = 0.9761
-HUMAN_TRAVEL_SCALE = 1.0112
-CONFLICT_STOPS = (0.4138, 1.1553)  # mean stops per turn without / with a predicted conflict
+ROBOT_TRAVEL_SCALE = 1.1566
+HUMAN_TRAVEL_SCALE = 1.0493
+CONFLICT_STOPS = (0.8551, 1.5095)  # mean stops per turn without / with a predicted conflict
 SURROGATE_SCALE_M = 0.15
-SURROGATE_COEF = (-0.9526, 0.8572, 0.2910, 0.3637, 0.6670)
+SURROGATE_COEF = (-0.3469, 0.3155, 0.1826, 0.4057, 0.5122)

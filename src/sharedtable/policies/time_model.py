@@ -8,7 +8,8 @@ and placing at ``d`` therefore takes, when nothing is in the way::
     T(p -> s) + grasp_dwell_s + T(s -> d) + release_dwell_s
 
 with each pose the arm's IK configuration of that location (preferred branch, chosen from the
-rest pose, as the conflict model poses the arms). A simulated human first waits its mean
+rest pose, as the conflict model poses the arms; the human's arm as the simulated human moves
+it, e.g. with its first joint limited, ``human_arm``). A simulated human first waits its mean
 reaction delay. Detours around the other arm make real motions longer: each agent's travel
 time is multiplied by a ``travel_scale`` fitted on simulator data of the tuning set
 (``scripts/fit_planner_models.py``; the fit and its quality are in ``docs/planners.md``).
@@ -24,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from sharedtable.board import Owner
 from sharedtable.conflicts import all_locations, reach_poses
-from sharedtable.geometry import TableGeometry
+from sharedtable.geometry import ArmGeometry, TableGeometry
 from sharedtable.policies import planned_fit
 
 REST = -1  # location index of an arm's rest pose
@@ -54,10 +55,16 @@ class TimeModel:
         geometry: the table and arms.
         params: speeds, dwells and fitted scales.
         human_reaction_s: [s] the simulated human's mean reaction delay before each action.
+        human_arm: the human's arm as the simulated human moves it (default the geometry's:
+            :meth:`sharedtable.policies.human.HumanTiming.arm` limits its first joint).
     """
 
     def __init__(
-        self, geometry: TableGeometry, params: TimeParams, human_reaction_s: float = 0.0
+        self,
+        geometry: TableGeometry,
+        params: TimeParams,
+        human_reaction_s: float = 0.0,
+        human_arm: ArmGeometry | None = None,
     ) -> None:
         self.params = params
         self.human_reaction_s = float(human_reaction_s)
@@ -66,11 +73,11 @@ class TimeModel:
         self.n = len(locs)
         self.dwell_s = params.grasp_dwell_s + params.release_dwell_s
         self._travel = {}
-        for owner, speed, scale in (
-            (Owner.ROBOT, params.robot_joint_speed_rad_s, params.robot_travel_scale),
-            (Owner.HUMAN, params.human_joint_speed_rad_s, params.human_travel_scale),
+        for owner, speed, scale, arm in (
+            (Owner.ROBOT, params.robot_joint_speed_rad_s, params.robot_travel_scale, None),
+            (Owner.HUMAN, params.human_joint_speed_rad_s, params.human_travel_scale, human_arm),
         ):
-            q = reach_poses(geometry, owner, locs)
+            q = reach_poses(geometry, owner, locs, arm)
             q = np.vstack([q, geometry.rest_configuration(owner)[None, :]])  # REST is row -1
             dq = np.abs(q[:, None, :] - q[None, :, :]).max(axis=-1)
             self._travel[owner] = np.nan_to_num(dq, nan=np.pi) * (scale / speed)
