@@ -114,9 +114,9 @@ def main() -> None:
     args = ap.parse_args()
     import pandas as pd
 
+    from sharedtable.board import Owner
     from sharedtable.conflicts import ConflictModel
     from sharedtable.layout import load_layout
-    from sharedtable.board import Owner
     from sharedtable.policies.human import StochasticHuman
     from sharedtable.policies.interference import N_FEATURES, pair_features, pose_clearance
     from sharedtable.policies.time_model import TimeModel, TimeParams
