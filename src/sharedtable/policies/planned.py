@@ -66,7 +66,7 @@ class PlannedOptions(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     interference_weight: float = Field(
-        6.5, ge=0, le=1000, description="cost of one expected safety stop [s] (tuned)"
+        4.0, ge=0, le=1000, description="cost of one expected safety stop [s] (tuned)"
     )
     team_time_weight: float = Field(
         0.0, ge=0, le=100, description="weight of the team's time beside the robot's"
