@@ -12,8 +12,8 @@ from sharedtable.geometry import capsule_clearance, segment_distance, segment_di
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
-from sharedtable.sim.planning.grid import config_grid
-from sharedtable.sim.planning.maps import grid_map
+from sharedtable.sim.planning.grid import config_grid, grid_links
+from sharedtable.sim.planning.maps import PoseDistances, grid_map
 
 N = 96
 
@@ -155,6 +155,53 @@ def test_cached_maps_equal_the_checkers_own_validity(arms, owner):
         assert np.array_equal(cold, reference_free(chk, nodes))
         assert np.array_equal(warm, cold)
     assert cache_stats()["grid maps"] == (1, 1)
+
+
+def full_grid_distances(arm, other, q_other) -> np.ndarray:
+    """Every node's centre-line distance by the full-grid kernel (as the maps were computed
+    before the row bound): each arm link against each obstacle link, the least."""
+    links = grid_links(arm, N)
+    seg_s, seg_e = other.segments(np.asarray(q_other, dtype=float))
+    out = None
+    for q0, q1 in zip(seg_s, seg_e, strict=True):
+        d2 = q1 - q0
+        e = np.sum(d2 * d2)
+        per_row = segment_distance_pre(*links.link1, q0, d2, e)
+        d = np.minimum(np.repeat(per_row, N), segment_distance_pre(*links.link2, q0, d2, e))
+        out = d if out is None else np.minimum(out, d)
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(list(Owner)),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.lists(st.floats(0.0, 0.12), min_size=1, max_size=4),
+)
+def test_row_bounded_distances_give_the_full_maps(arms, owner, u0, u1, margins):
+    """The free nodes of a pose, margin after margin on one (lazily filled) object, are bit
+    for bit those of every node's distance by the full-grid kernel; the bound spares rows."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+    lim = other.limits
+    q_other = (lim[0, 0] + u0 * (lim[0, 1] - lim[0, 0]), lim[1, 0] + u1 * (lim[1, 1] - lim[1, 0]))
+    full = full_grid_distances(arm, other, q_other) - (arm.radius + other.radius)
+    pd = PoseDistances(arm, other, q_other, N)
+    for m in [*margins, 0.02, 0.0]:
+        assert np.array_equal(pd.free(m), full >= m)
+    assert np.all(pd.elbow_bound <= np.nanmin(pd._link2, axis=1, initial=np.inf))
+
+
+def test_row_bound_spares_most_rows(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(9)
+    spared = []
+    for _ in range(10):
+        pd = PoseDistances(human, robot, random_q(robot, rng), N)
+        pd.free(0.02)
+        spared.append(1.0 - pd._done.mean())
+    assert np.mean(spared) > 0.5
 
 
 def test_all_of_map_is_the_and_of_its_members(arms):

@@ -3,9 +3,10 @@
 A *constraint* is ``(arm, other, q_other, margin)``: the arm must stay ``margin`` [m] clear of
 ``other`` frozen at ``q_other`` [rad] (exact floats). Its collision map over the grid is
 ``node_distance(...) - radii >= margin``, computed exactly as the checker's vectorised clearance
-would (bit-identical, tested). Two caches make repeated queries cheap:
+would (bit-identical, tested), though only where the margin makes a node's distance matter
+(:class:`PoseDistances`). Two caches make repeated queries cheap:
 
-* :func:`node_distances` per obstacle pose (the margin is applied afterwards, so the relaxed
+* :func:`pose_distances` per obstacle pose (the margin is applied afterwards, so the relaxed
   margins of one pose share it): the human standing still through a dwell while the robot
   re-plans, and the human's rest pose, which never moves, are computed once;
 * :func:`grid_map` per set of constraints (a checker's ``key``; several are combined by AND):
@@ -26,42 +27,89 @@ from sharedtable.sim.planning.grid import ConfigGrid, config_grid, grid_links
 
 Constraint = tuple[ArmGeometry, ArmGeometry, tuple[float, float], float]
 
-_DISTANCES: LruCache[np.ndarray] = LruCache("node distances", 128)  # 74 kB each
+_DISTANCES: LruCache[PoseDistances] = LruCache("node distances", 128)  # <= 76 kB each
 _MAPS: LruCache[GridMap] = LruCache("grid maps", 64)  # ~190 kB each
 
-
-def _compute_node_distances(
-    arm: ArmGeometry, other: ArmGeometry, q_other: tuple[float, float], n: int
-) -> np.ndarray:
-    links = grid_links(arm, n)
-    seg_s, seg_e = other.segments(np.asarray(q_other, dtype=float))
-    out = None
-    for q0, q1 in zip(seg_s, seg_e, strict=True):  # the obstacle's two links
-        d2 = q1 - q0
-        e = np.sum(d2 * d2)
-        per_row = segment_distance_pre(*links.link1, q0, d2, e)
-        d = np.minimum(np.repeat(per_row, n), segment_distance_pre(*links.link2, q0, d2, e))
-        out = d if out is None else np.minimum(out, d)
-    out.flags.writeable = False
-    return out
+# [m] how far the row bound of :class:`PoseDistances` is lowered for round-off (the bound and
+# the exact kernel's floats are each within about 1e-15 m of the true distances).
+_BOUND_SLACK_M = 1e-9
 
 
-def node_distances(
-    arm: ArmGeometry, other: ArmGeometry, q_other: tuple[float, float], n: int
-) -> np.ndarray:
-    """Centre-line distance [m] from ``arm`` at every grid node to ``other`` at ``q_other``.
+class PoseDistances:
+    """Centre-line distances [m] from ``arm`` at the grid nodes to ``other`` frozen at
+    ``q_other``, computed row by row only where a margin needs them.
 
-    (n*n,) read-only, cached per ``(arm, other, q_other, n)``; subtract both capsule radii for
-    the clearance.
+    Row ``i`` of the grid (one ``q1``) has one elbow and one link-1 segment; its link-2
+    segments all start at that elbow, so none is nearer the obstacle than the elbow's distance
+    minus the link-2 length. A row whose link 1 is clear by the margin and whose elbow bound
+    is clear by the margin plus :data:`_BOUND_SLACK_M` is free at every node without its
+    link-2 distances (most rows: the obstacle is far from most of the arm's sweep); a row
+    whose link 1 is not clear is blocked at every node. Only the other rows' link-2 distances
+    are computed, by the same kernel, so :meth:`free` is bit for bit
+    ``node_distance - radii >= margin`` of the full computation (tested).
+
+    Attributes:
+        link1: (n,) exact link-1 distance per row [m] (the least over the obstacle's links).
+        elbow_bound: (n,) lower bound of every link-2 distance of the row [m].
     """
+
+    def __init__(
+        self, arm: ArmGeometry, other: ArmGeometry, q_other: tuple[float, float], n: int
+    ) -> None:
+        self.arm, self.other, self.n = arm, other, n
+        self._links = grid_links(arm, n)
+        # The obstacle's two links, coordinate first and broadcast against the arm's segments:
+        # starts and directions (2 xy, 2 links, 1) [m], squared lengths (2 links, 1) [m^2]
+        # (the scalar FK's floats are the vectorised FK's: tested).
+        pts = np.array(other.points(float(q_other[0]), float(q_other[1])))  # base, elbow, hand
+        q0, d2 = pts[:2].T[..., None], (pts[1:] - pts[:2]).T[..., None]
+        e = d2[0] * d2[0] + d2[1] * d2[1]
+        self._obstacle = (q0, d2, e)
+        self.link1 = segment_distance_pre(*self._links.link1, q0, d2, e).min(0)
+        (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
+        ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]
+        t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
+        elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
+        self.elbow_bound = elbow - arm.link2 - _BOUND_SLACK_M
+        self._link2 = np.full((n, n), np.nan)  # exact link-2 distances of the rows computed
+        self._done = np.zeros(n, dtype=bool)
+        self._radii = arm.radius + other.radius
+
+    def free(self, margin: float) -> np.ndarray:
+        """Mask (n*n,) of the nodes clear of the obstacle by ``margin`` [m]."""
+        n, rr = self.n, self._radii
+        row_clear = self.link1 - rr >= margin
+        sure = row_clear & (self.elbow_bound - rr >= margin)
+        doubt = row_clear & ~sure
+        self._compute_rows(np.flatnonzero(doubt & ~self._done))
+        free = np.repeat(sure, n).reshape(n, n)
+        free[doubt] = self._link2[doubt] - rr >= margin
+        return free.ravel()
+
+    def _compute_rows(self, rows: np.ndarray) -> None:
+        """Exact link-2 distances of ``rows``, as the full-grid kernel computes them."""
+        if not rows.size:
+            return
+        n = self.n
+        idx = (rows[:, None] * n + np.arange(n)).ravel()
+        part = tuple(v[..., idx] for v in self._links.link2)
+        self._link2[rows] = segment_distance_pre(*part, *self._obstacle).min(0).reshape(-1, n)
+        self._done[rows] = True
+
+
+def pose_distances(
+    arm: ArmGeometry, other: ArmGeometry, q_other: tuple[float, float], n: int
+) -> PoseDistances:
+    """The :class:`PoseDistances` of ``arm`` to ``other`` at ``q_other`` on the ``n`` grid,
+    cached per ``(arm, other, q_other, n)`` (the relaxed margins of one pose share it)."""
     key = (arm, other, (float(q_other[0]), float(q_other[1])), n)
-    return _DISTANCES.get(key, lambda: _compute_node_distances(*key))
+    return _DISTANCES.get(key, lambda: PoseDistances(*key))
 
 
 def free_nodes(constraint: Constraint, n: int) -> np.ndarray:
     """Mask (n*n,) of the grid nodes clear of one constraint's obstacle by its margin."""
     arm, other, q_other, margin = constraint
-    return node_distances(arm, other, q_other, n) - (arm.radius + other.radius) >= margin
+    return pose_distances(arm, other, q_other, n).free(margin)
 
 
 @dataclass(frozen=True, eq=False)
