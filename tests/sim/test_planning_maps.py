@@ -416,3 +416,29 @@ def test_coarse_first_dense_checks_give_the_same_answers(arms):
         assert np.array_equal(got, full._segments_valid(a, bs, chk))
         mixed += 0 < got.sum() < len(got)
     assert mixed >= 5
+
+
+def test_visible_nodes_by_bound_equal_stepping_every_segment(arms):
+    """The planner's visible end nodes (segments settled by the slack bound where it holds)
+    are exactly those whose every segment passes safe stepping, from starts near and far from
+    the obstacle, including relaxed margins; the bound settles some of them."""
+    g, robot, human = arms
+    rng = np.random.default_rng(15)
+    planner = ExactGridPlanner(grid=N)
+    grid = config_grid(tuple(map(tuple, human.limits)), N)
+    by_bound = stepped = 0
+    for _ in range(60):
+        chk = ArmObstacleChecker(human, robot, random_q(robot, rng), 0.02)
+        q = random_q(human, rng)
+        chk = chk.relaxed_for(q)
+        clear_caches()
+        gm = grid_map(chk.key, N)
+        cand = np.flatnonzero(grid.near(q, 3.01 * grid.cell) & gm.free)
+        expected = [k for k in cand if chk.segment_valid(q, grid.nodes[k], planner.step)]
+        assert planner._visible(q, cand, gm, chk).tolist() == expected
+        dq = np.abs(grid.nodes[cand] - q)
+        reach = (human.link1 + human.link2) * dq[:, 0] + human.link2 * dq[:, 1]
+        sure = chk.slack(*q) + gm.slack_bound[cand] - reach > 2e-9
+        by_bound += int(sure.sum())
+        stepped += int((~sure).sum())
+    assert by_bound and stepped

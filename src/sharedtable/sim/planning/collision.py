@@ -197,13 +197,17 @@ class AllOf:
         return segment_valid(self, qa, qb, step)
 
 
-def segment_valid(checker, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
+def segment_valid(
+    checker, qa: np.ndarray, qb: np.ndarray, step: float, start_slack: float | None = None
+) -> bool:
     """Is the straight joint segment qa -> qb valid? Exact, by safe stepping.
 
     No point of the arm moves farther than ``(l1 + l2) |dq1| + l2 |dq2|`` for a joint change
     ``dq``, so from a configuration with slack ``s`` (clearance beyond the margin) the next
     ``s / L`` of the segment is certainly valid. Steps are at least ``step`` [rad] (max-norm),
     which is then the resolution, as for dense checking, where the slack is nearly zero.
+    ``start_slack``: ``checker.slack`` at ``qa``, if the caller has it (segments from one
+    start).
     """
     a, b = (float(qa[0]), float(qa[1])), (float(qb[0]), float(qb[1]))
     d0, d1 = b[0] - a[0], b[1] - a[1]
@@ -214,13 +218,14 @@ def segment_valid(checker, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
         return checker.slack(*a) >= 0.0
     t_min = step / span
     t = 0.0
+    sl = checker.slack(*a) if start_slack is None else start_slack
     while True:
-        sl = checker.slack(a[0] + t * d0, a[1] + t * d1)
         if sl < 0.0:
             return False
         if t >= 1.0:
             return True
         t = min(1.0, t + max(t_min, sl / lip if lip > 0 else 1.0))
+        sl = checker.slack(a[0] + t * d0, a[1] + t * d1)
 
 
 def densify(path: np.ndarray, step: float) -> np.ndarray:

@@ -23,10 +23,16 @@ import numpy as np
 
 from sharedtable.sim.planning import PlanResult
 from sharedtable.sim.planning.cache import LruCache
-from sharedtable.sim.planning.collision import StateChecker
+from sharedtable.sim.planning.collision import StateChecker, segment_valid
 from sharedtable.sim.planning.maps import GridMap, grid_map
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
+
+# A segment is valid without stepping when its slack bound exceeds this [m] (round-off in the
+# slacks, about 1e-15 m, aside) and its ends lie this far [rad] inside the joint limits (so
+# no rounded sample falls outside).
+_SURE_M = 2e-9
+_INSIDE_RAD = 1e-9
 
 
 class ExactGridPlanner:
@@ -98,7 +104,7 @@ class ExactGridPlanner:
         close = [self._close_free(q, gm, checker) for q in ends]
         if not (close[0].size and close[1].size and gm.connected(*close)):
             return None
-        near = [self._visible(q, c, nodes, checker) for q, c in zip(ends, close, strict=True)]
+        near = [self._visible(q, c, gm, checker) for q, c in zip(ends, close, strict=True)]
         if not (near[0].size and near[1].size and gm.connected(*near)):
             return None
         links_w = [np.linalg.norm(nodes[k] - q, axis=1) for k, q in zip(near, ends, strict=True)]
@@ -143,9 +149,30 @@ class ExactGridPlanner:
         cell = (lim[:, 1] - lim[:, 0]) / (self.grid - 1)
         return np.flatnonzero(gm.grid.near(q, 2.01 * cell) & gm.free)
 
-    def _visible(self, q, cand, nodes, checker) -> np.ndarray:
-        """The nodes ``cand`` reachable from ``q`` in a straight collision-free line."""
-        ok = [k for k in cand if checker.segment_valid(q, nodes[k], self.step)]
+    def _visible(self, q, cand, gm: GridMap, checker) -> np.ndarray:
+        """The nodes ``cand`` reachable from ``q`` in a straight collision-free line, as
+        :func:`~sharedtable.sim.planning.collision.segment_valid` decides.
+
+        No point of the arm moves farther than ``L = (l1 + l2)|dq1| + l2|dq2|`` along a
+        segment, so its slack is at least ``max(s_q - L t, s_n - L (1 - t))`` at ``t``, and
+        all of it is valid if ``s_q + s_n - L`` is positive (by more than round-off; ``s_n``
+        from the map's :attr:`~GridMap.slack_bound`), with both ends inside the joint limits:
+        every sample of the stepping would be valid. Only the other candidates are stepped,
+        from the start's slack computed once.
+        """
+        nodes = gm.grid.nodes[cand]
+        s_q = checker.slack(float(q[0]), float(q[1]))
+        arm, lim = checker.arm, checker.arm.limits
+        dq = np.abs(nodes - q)
+        reach = (arm.link1 + arm.link2) * dq[:, 0] + arm.link2 * dq[:, 1]
+        inside = np.all((nodes > lim[:, 0] + _INSIDE_RAD) & (nodes < lim[:, 1] - _INSIDE_RAD), 1)
+        inside &= bool(np.all((q > lim[:, 0] + _INSIDE_RAD) & (q < lim[:, 1] - _INSIDE_RAD)))
+        sure = inside & (s_q >= 0.0) & (s_q + gm.slack_bound[cand] - reach > _SURE_M)
+        ok = [
+            k
+            for k, node, clear in zip(cand, nodes, sure, strict=True)
+            if clear or segment_valid(checker, q, node, self.step, start_slack=s_q)
+        ]
         return np.array(ok, dtype=int)
 
     def _segments_valid(

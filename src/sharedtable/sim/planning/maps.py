@@ -86,6 +86,12 @@ class PoseDistances:
         free[doubt] = self._link2[doubt] - rr >= margin
         return free.ravel()
 
+    def lower(self) -> np.ndarray:
+        """(n*n,) lower bounds [m] of the node distances, within round-off of them in the rows
+        computed so far (elsewhere the elbow bound stands for link 2)."""
+        link2 = np.where(self._done[:, None], self._link2, self.elbow_bound[:, None])
+        return np.minimum(self.link1[:, None], link2).ravel()
+
     def _compute_rows(self, rows: np.ndarray) -> None:
         """Exact link-2 distances of ``rows``, as the full-grid kernel computes them."""
         if not rows.size:
@@ -123,11 +129,26 @@ class GridMap:
         keep: (E,) grid edges between free nodes, passing only through free nodes (computed
             on first use: only a query that gets past the component test searches).
         indptr: (n*n + 1,) CSR row pointers of the kept edges (on first use too).
+        slack_bound: (n*n,) lower bounds [m] of every node's slack, the least over the
+            constraints of clearance minus margin (on first use too; round-off aside, see
+            :meth:`PoseDistances.lower`).
     """
 
     grid: ConfigGrid
     free: np.ndarray
     labels: np.ndarray
+    constraints: tuple[Constraint, ...]
+
+    @functools.cached_property
+    def slack_bound(self) -> np.ndarray:
+        n = self.grid.n
+        out = None
+        for arm, other, q_other, margin in self.constraints:
+            lower = pose_distances(arm, other, q_other, n).lower()
+            slack = lower - (arm.radius + other.radius) - margin
+            out = slack if out is None else np.minimum(out, slack)
+        out.flags.writeable = False
+        return out
 
     @functools.cached_property
     def keep(self) -> np.ndarray:
@@ -161,7 +182,7 @@ def _compute_grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
     labels = label(free.reshape(n, n), structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]])[0].ravel()
     for arr in (free, labels):
         arr.flags.writeable = False
-    return GridMap(grid, free, labels)
+    return GridMap(grid, free, labels, key)
 
 
 def grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
