@@ -289,18 +289,27 @@ class ExactGridPlanner:
             inner = np.arange(1, len(path) - 1)
             if not inner.size:
                 break
-            cut_a, cut_b = path[inner].copy(), path[inner].copy()
+            p = path[inner]
+            cut_a, cut_b = p.copy(), p.copy()
             done = np.zeros(inner.size, dtype=bool)
-            for f in self.CUTS:
+            # The largest cut of every corner first (it usually holds after the first round),
+            # then every smaller one of the corners it did not suit, in one batch (they are
+            # short: a call per fraction costs more); each corner takes its largest valid cut.
+            for group in (self.CUTS[:1], self.CUTS[1:]):
                 todo = np.flatnonzero(~done)
                 if not todo.size:
                     break
+                f = np.array(group)[:, None, None]
                 k = inner[todo]
-                a = path[k] + f * (path[k - 1] - path[k])
+                a = path[k] + f * (path[k - 1] - path[k])  # (fractions, corners, 2)
                 b = path[k] + f * (path[k + 1] - path[k])
-                ok = self._segments_valid(a, b, strict, step=h)
-                cut_a[todo[ok]], cut_b[todo[ok]] = a[ok], b[ok]
-                done[todo[ok]] = True
+                ok = self._segments_valid(a.reshape(-1, 2), b.reshape(-1, 2), strict, step=h)
+                ok = ok.reshape(len(group), todo.size)
+                hit = ok.any(0)
+                best = np.argmax(ok, axis=0)[hit]  # the first valid fraction, largest first
+                cut_a[todo[hit]] = a[best, np.flatnonzero(hit)]
+                cut_b[todo[hit]] = b[best, np.flatnonzero(hit)]
+                done[todo[hit]] = True
             if not done.any():
                 break
             pieces = [path[:1]]
