@@ -442,3 +442,59 @@ def test_visible_nodes_by_bound_equal_stepping_every_segment(arms):
         by_bound += int(sure.sum())
         stepped += int((~sure).sum())
     assert by_bound and stepped
+
+
+def reference_cut_corners(planner, path, checker):
+    """Corner cutting as first written: fraction by fraction, largest first, each tested on
+    the corners no larger fraction suited."""
+    arm = checker.arm
+    h = planner.step * planner.CUT_STEP_FRACTION
+    strict = checker.tightened(0.5 * (arm.link1 + 2.0 * arm.link2) * h)
+    for _ in range(planner.refine_rounds):
+        inner = np.arange(1, len(path) - 1)
+        if not inner.size:
+            break
+        cut_a, cut_b = path[inner].copy(), path[inner].copy()
+        done = np.zeros(inner.size, dtype=bool)
+        for f in planner.CUTS:
+            todo = np.flatnonzero(~done)
+            if not todo.size:
+                break
+            k = inner[todo]
+            a = path[k] + f * (path[k - 1] - path[k])
+            b = path[k] + f * (path[k + 1] - path[k])
+            ok = planner._segments_valid(a, b, strict, step=h)
+            cut_a[todo[ok]], cut_b[todo[ok]] = a[ok], b[ok]
+            done[todo[ok]] = True
+        if not done.any():
+            break
+        pieces = [path[:1]]
+        for i in range(inner.size):
+            pieces.append(np.stack([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
+        pieces.append(path[-1:])
+        path = np.concatenate(pieces)
+    return path
+
+
+def test_batched_corner_cuts_equal_the_fraction_by_fraction_cuts(arms):
+    """On seeded solved queries around the human, the cut path is exactly the one the
+    fraction-by-fraction rounds give."""
+    g, robot, human = arms
+    rng = np.random.default_rng(16)
+    planner = ExactGridPlanner(grid=N, refine_rounds=3)
+    compared = changed = 0
+    while compared < 12:
+        qh = human.choose_ik(g.cell_xy(Cell(int(rng.integers(g.rows)), int(rng.integers(g.cols)))))
+        chk = ArmObstacleChecker(robot, human, qh, 0.02)
+        start, goal = random_q(robot, rng), random_q(robot, rng)
+        if not (chk.valid(*start) and chk.valid(*goal)) or chk.segment_valid(start, goal, 0.02):
+            continue
+        path = planner._grid_path(start, goal, chk)
+        if path is None:
+            continue
+        path = planner._relax(planner._shortcut(path, chk), chk)
+        cut = planner._cut_corners(path, chk)
+        assert np.array_equal(cut, reference_cut_corners(planner, path, chk))
+        changed += len(cut) != len(path)
+        compared += 1
+    assert changed
