@@ -203,9 +203,11 @@ def segment_distance_pre(
     (2, ...) [m] (x then y, so each coordinate is a contiguous array), ``a = |d1|^2`` and
     ``e = |d2|^2`` are (...) [m^2], all broadcast. Same arithmetic, operation for operation, as
     :func:`segment_distance` on non-degenerate segments, so the results are bit-identical
-    (tested); it only skips the degenerate branches and the axis reductions.
+    (tested); it only skips the degenerate branches and the axis reductions, and clamps to
+    [0, 1] by ``minimum(maximum(x, 0), 1)`` (the values of ``numpy.clip`` without its call
+    overhead; a zero's sign, the only possible difference, cannot reach the distance).
     """
-    if not (np.all(a > 1e-15) and np.all(e > 1e-15)):
+    if not ((np.asarray(a) > 1e-15).all() and (np.asarray(e) > 1e-15).all()):
         raise ValueError("segment_distance_pre needs segments of positive length")
     (px, py), (d1x, d1y), (qx, qy), (d2x, d2y) = p0, d1, q0, d2
     rx = px - qx
@@ -215,13 +217,18 @@ def segment_distance_pre(
     b = d1x * d2x + d1y * d2y
     denom = a * e - b * b
     pos = denom > 1e-15
-    s = np.where(pos, np.clip((b * f - c * e) / np.where(pos, denom, 1.0), 0, 1), 0.0)
+    s = np.where(pos, _unit((b * f - c * e) / np.where(pos, denom, 1.0)), 0.0)
     t = (b * s + f) / e
-    s = np.where(t < 0, np.clip(-c / a, 0, 1), np.where(t > 1, np.clip((b - c) / a, 0, 1), s))
-    t = np.clip(t, 0, 1)
+    s = np.where(t < 0, _unit(-c / a), np.where(t > 1, _unit((b - c) / a), s))
+    t = _unit(t)
     dx = (px + d1x * s) - (qx + d2x * t)
     dy = (py + d1y * s) - (qy + d2y * t)
     return np.sqrt(dx * dx + dy * dy)
+
+
+def _unit(x: np.ndarray) -> np.ndarray:
+    """``x`` clamped to [0, 1] (``numpy.clip(x, 0, 1)`` for finite ``x``)."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
 
 
 def segment_distance_xy(p0, p1, q0, q1) -> float:

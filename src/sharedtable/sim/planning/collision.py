@@ -81,6 +81,13 @@ class ArmObstacleChecker:
         return (self._key,)
 
     @functools.cached_property
+    def _lim_tol(self) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds [rad] :meth:`~sharedtable.geometry.ArmGeometry.within_limits` compares
+        with: the joint limits widened by 1e-12 rad."""
+        lim = self.arm.limits
+        return lim[:, 0] - 1e-12, lim[:, 1] + 1e-12
+
+    @functools.cached_property
     def _obs_np(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The obstacle's links for :func:`segment_distance_pre`: starts, directions (both
         (2 xy, 2 links) [m]) and squared lengths (2,) [m^2]."""
@@ -111,15 +118,28 @@ class ArmObstacleChecker:
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """Clearance [m] for configurations (..., 2) (vectorised): exactly
         :func:`~sharedtable.geometry.capsule_clearance` against the obstacle (tested), by the
-        precomputed-segment kernel with the obstacle's links prepared once."""
+        precomputed-segment kernel with the obstacle's links prepared once and the arm's
+        links written coordinate first straight from its forward kinematics (the operations
+        of :meth:`~sharedtable.geometry.ArmGeometry.fk`, so the same floats)."""
         q = np.asarray(q, dtype=float)
-        starts, ends = self.arm.segments(q.reshape(-1, 2))  # (k, 2 links, 2)
-        d1 = ends - starts
-        a = np.sum(d1 * d1, -1)[:, :, None]
-        p0, d1 = (np.moveaxis(v, -1, 0)[..., None] for v in (starts, d1))  # (2, k, 2, 1)
+        flat = q.reshape(-1, 2)
+        arm = self.arm
+        a1 = arm.heading + flat[:, 0]
+        a2 = a1 + flat[:, 1]
+        # Starts and directions (2 xy, k, 2 links, 1) [m] of the arm's links.
+        p0 = np.empty((2, len(flat), 2, 1))
+        d1 = np.empty((2, len(flat), 2, 1))
+        for c, (b, trig) in enumerate(zip(arm.base_xy, (np.cos, np.sin), strict=True)):
+            elbow = b + arm.link1 * trig(a1)
+            hand = elbow + arm.link2 * trig(a2)
+            p0[c, :, 0, 0] = b
+            p0[c, :, 1, 0] = elbow
+            d1[c, :, 0, 0] = elbow - b
+            d1[c, :, 1, 0] = hand - elbow
+        a = d1[0] * d1[0] + d1[1] * d1[1]
         q0, d2, e = self._obs_np  # (2, 2 links), (2, 2 links), (2 links,)
         dist = segment_distance_pre(p0, d1, a, q0, d2, e).reshape(-1, 4).min(1)
-        return (dist - self.arm.radius - self.other.radius).reshape(q.shape[:-1])
+        return (dist - arm.radius - self.other.radius).reshape(q.shape[:-1])
 
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of
@@ -127,8 +147,11 @@ class ArmObstacleChecker:
         return links_distance(arm_links(self.arm.points(q0, q1)), self._obs_links) - self._rr
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
-        """Mask of configurations (..., 2) inside the limits and clear by ``margin``."""
-        return self.arm.within_limits(q) & (self.clearance(q) >= self.margin)
+        """Mask of configurations (..., 2) inside the limits and clear by ``margin``
+        (:meth:`~sharedtable.geometry.ArmGeometry.within_limits`, its bounds prepared once)."""
+        q = np.asarray(q, dtype=float)
+        lo, hi = self._lim_tol
+        return np.all((q >= lo) & (q <= hi), axis=-1) & (self.clearance(q) >= self.margin)
 
     def slack(self, q0: float, q1: float) -> float:
         """Clearance minus margin [m] at one configuration, in plain Python (>= 0: valid);
