@@ -215,6 +215,8 @@ def test_all_of_map_is_the_and_of_its_members(arms):
         expected = reference_free(chk, nodes) & reference_free(rest, nodes)
         assert np.array_equal(grid_map(both.key, N).free, expected)
         assert np.array_equal(reference_free(both, nodes), expected)
+        q = np.stack([random_q(robot, rng) for _ in range(60)]).reshape(5, 12, 2)
+        assert np.array_equal(both.valid_many(q), chk.valid_many(q) & rest.valid_many(q))
 
 
 def test_free_edges_by_shifted_views_equal_indexing():
@@ -498,3 +500,41 @@ def test_batched_corner_cuts_equal_the_fraction_by_fraction_cuts(arms):
         changed += len(cut) != len(path)
         compared += 1
     assert changed
+
+
+def reference_shortcut(planner, path, checker):
+    """Shortcutting as first written: every later vertex tested at once, the farthest
+    visible one kept."""
+    out, i, last = [path[0]], 0, len(path) - 1
+    while i < last:
+        ok = planner._segments_valid(path[i], path[i + 1 :], checker)
+        if not ok.any():
+            return None
+        i = i + 1 + int(np.flatnonzero(ok)[-1])
+        out.append(path[i])
+    return np.array(out)
+
+
+def test_far_end_first_shortcuts_equal_testing_every_vertex(arms):
+    """On seeded grid paths around the human (robot with the keep-out, and the human around
+    the robot), shortcutting from the far end back keeps exactly the vertices it kept."""
+    g, robot, human = arms
+    rng = np.random.default_rng(17)
+    planner = ExactGridPlanner(grid=N)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    compared = 0
+    while compared < 16:
+        arm, other = (robot, human) if compared % 2 else (human, robot)
+        chk = ArmObstacleChecker(arm, other, random_q(other, rng), 0.02)
+        chk = AllOf([chk, rest]) if arm is robot else chk
+        start, goal = random_q(arm, rng), random_q(arm, rng)
+        if not (chk.valid(*start) and chk.valid(*goal)) or chk.segment_valid(start, goal, 0.02):
+            continue
+        path = planner._grid_path(start, goal, chk)
+        if path is None:
+            continue
+        got, ref = planner._shortcut(path, chk), reference_shortcut(planner, path, chk)
+        assert (got is None) == (ref is None)
+        if got is not None:
+            assert np.array_equal(got, ref)
+        compared += 1

@@ -202,10 +202,17 @@ class AllOf:
         return self.checkers[0].clearance(q)
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
-        out = self.checkers[0].valid_many(q)
+        """Each member checks only the configurations the ones before it found valid (the
+        same mask: every configuration's validity is its own)."""
+        q = np.asarray(q, dtype=float)
+        flat = q.reshape(-1, 2)
+        out = self.checkers[0].valid_many(flat)
         for c in self.checkers[1:]:
-            out = out & c.valid_many(q)
-        return out
+            todo = np.flatnonzero(out)
+            if not todo.size:
+                break
+            out[todo] = c.valid_many(flat[todo])
+        return out.reshape(q.shape[:-1])
 
     def slack(self, q0: float, q1: float) -> float:
         return min(c.slack(q0, q1) for c in self.checkers)

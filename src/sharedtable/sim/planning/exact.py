@@ -53,6 +53,8 @@ class ExactGridPlanner:
     CUT_STEP_FRACTION = 0.25
     # Dense checks of more samples than this test a subset first (same answer, less work).
     COARSE_FIRST = 256
+    # Shortcutting tests this many farthest segments first (:meth:`_farthest_visible`).
+    FARTHEST_FIRST = 4
 
     def __init__(
         self, grid: int = 96, step: float = 0.02, relax_passes: int = 12, refine_rounds: int = 0
@@ -115,11 +117,14 @@ class ExactGridPlanner:
         # of the kept edges (sorted, as the grid stores them) plus the two virtual rows.
         keep = gm.keep
         for _ in range(30):
-            indptr = gm.indptr if keep is gm.keep else grid.indptr(keep)
+            if keep is gm.keep:
+                indptr, (kept_w, kept_j) = gm.indptr, gm.kept_edges
+            else:
+                indptr, kept_w, kept_j = grid.indptr(keep), grid.ew[keep], ej[keep]
             graph = csr_matrix(
                 (
-                    np.concatenate([grid.ew[keep], *links_w]),
-                    np.concatenate([ej[keep], *near]),
+                    np.concatenate([kept_w, *links_w]),
+                    np.concatenate([kept_j, *near]),
                     np.concatenate([indptr, indptr[-1] + tail]),
                 ),
                 shape=(n_all + 2, n_all + 2),
@@ -202,17 +207,34 @@ class ExactGridPlanner:
         return ok
 
     def _shortcut(self, path: np.ndarray, checker) -> np.ndarray | None:
+        """Greedy shortcutting: from each kept vertex, on to the farthest one it sees."""
         out = [path[0]]
         i = 0
         last = len(path) - 1
         while i < last:
-            ok = self._segments_valid(path[i], path[i + 1 :], checker)
-            if not ok.any():
+            j = self._farthest_visible(path, i, checker)
+            if j is None:
                 return None
-            j = i + 1 + int(np.flatnonzero(ok)[-1])
             out.append(path[j])
             i = j
         return np.array(out)
+
+    def _farthest_visible(self, path: np.ndarray, i: int, checker) -> int | None:
+        """The largest ``j > i`` whose segment ``path[i] -> path[j]`` is valid, else None.
+
+        Tested from the far end back, :attr:`FARTHEST_FIRST` segments at first and twice as
+        many each time after, so only the segments beyond the answer and a few before it are
+        checked (the visible ones, which are checked sample by sample to the end, are mostly
+        before it); each segment's validity does not depend on its batch.
+        """
+        hi, size = len(path), self.FARTHEST_FIRST
+        while hi > i + 1:
+            lo = max(i + 1, hi - size)
+            ok = self._segments_valid(path[i], path[lo:hi], checker)
+            if ok.any():
+                return lo + int(np.flatnonzero(ok)[-1])
+            hi, size = lo, 2 * size
+        return None
 
     def _relax(self, path: np.ndarray, checker) -> np.ndarray:
         """Pull each vertex towards its neighbours' midpoint (by 1, 1/2, 1/4 or 1/8 of the way:

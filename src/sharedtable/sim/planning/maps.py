@@ -129,6 +129,7 @@ class GridMap:
         keep: (E,) grid edges between free nodes, passing only through free nodes (computed
             on first use: only a query that gets past the component test searches).
         indptr: (n*n + 1,) CSR row pointers of the kept edges (on first use too).
+        kept_edges: the kept edges' lengths and destinations (on first use too).
         slack_bound: (n*n,) lower bounds [m] of every node's slack, the least over the
             constraints of clearance minus margin (on first use too; round-off aside, see
             :meth:`PoseDistances.lower`).
@@ -161,6 +162,15 @@ class GridMap:
         indptr = self.grid.indptr(self.keep)
         indptr.flags.writeable = False
         return indptr
+
+    @functools.cached_property
+    def kept_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lengths [rad] and destination nodes of the kept edges, in the grid's order (the
+        data and column indices of the free graph's CSR matrix; on first use too)."""
+        w, j = self.grid.ew[self.keep], self.grid.ej[self.keep]
+        for arr in (w, j):
+            arr.flags.writeable = False
+        return w, j
 
     def connected(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Does some free node of ``a`` share a connected component with some of ``b``?"""
