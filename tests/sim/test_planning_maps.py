@@ -538,3 +538,20 @@ def test_far_end_first_shortcuts_equal_testing_every_vertex(arms):
         if got is not None:
             assert np.array_equal(got, ref)
         compared += 1
+
+
+def test_remembered_clearances_are_the_computed_ones(arms):
+    """A checker's scalar clearances, remembered per configuration and shared with its
+    relaxed and tightened twins, are exactly those a fresh checker computes."""
+    g, robot, human = arms
+    rng = np.random.default_rng(18)
+    for _ in range(10):
+        q_other = random_q(robot, rng)
+        chk = ArmObstacleChecker(human, robot, q_other, 0.02)
+        qs = [tuple(map(float, random_q(human, rng))) for _ in range(40)]
+        twins = [chk, chk.relaxed_for(np.array(qs[0])), chk.tightened(0.01)]
+        for q in qs + qs[::-1] + qs[:80]:
+            fresh = ArmObstacleChecker(human, robot, q_other, 0.02).clearance_at(*q)
+            for c in twins:
+                assert c.clearance_at(*q) == fresh
+                assert c.slack(*q) == fresh - c.margin

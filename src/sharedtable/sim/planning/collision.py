@@ -74,6 +74,13 @@ class ArmObstacleChecker:
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
         self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
+        # Scalar clearances [m] computed so far, by configuration: a query evaluates its start
+        # and goal more than once (relaxing the margin, testing the goal, stepping the
+        # straight line from the start, once per goal), and its relaxed or tightened twins
+        # share them (the clearance does not depend on the margin).
+        self._clearances: dict[tuple[float, float], float] = {}
+
+    _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
 
     @property
     def key(self) -> tuple[Constraint, ...]:
@@ -109,11 +116,17 @@ class ArmObstacleChecker:
         c = float(self.clearance(q_start))
         if c >= self.margin:
             return self
-        return ArmObstacleChecker(self.arm, self.other, self.q_other, max(0.0, c - 1e-3))
+        return self._with_margin(max(0.0, c - 1e-3))
 
     def tightened(self, delta: float) -> ArmObstacleChecker:
         """The same constraint with the margin grown by ``delta`` [m]."""
-        return ArmObstacleChecker(self.arm, self.other, self.q_other, self.margin + delta)
+        return self._with_margin(self.margin + delta)
+
+    def _with_margin(self, margin: float) -> ArmObstacleChecker:
+        """The same obstacle with another margin [m], sharing the clearances computed."""
+        twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
+        twin._clearances = self._clearances
+        return twin
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """Clearance [m] for configurations (..., 2) (vectorised): exactly
@@ -144,7 +157,13 @@ class ArmObstacleChecker:
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of
         :meth:`clearance` (equal to round-off, about 1e-16 m)."""
-        return links_distance(arm_links(self.arm.points(q0, q1)), self._obs_links) - self._rr
+        known = self._clearances.get((q0, q1))
+        if known is not None:
+            return known
+        c = links_distance(arm_links(self.arm.points(q0, q1)), self._obs_links) - self._rr
+        if len(self._clearances) < self._CLEARANCES_KEPT:
+            self._clearances[(q0, q1)] = c
+        return c
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
         """Mask of configurations (..., 2) inside the limits and clear by ``margin``
