@@ -256,14 +256,19 @@ def _segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
         if e <= eps:
             t, s = 0.0, min(1.0, max(0.0, -c / a))
         else:
+            # Clamps to [0, 1] written out: ``min(1.0, max(0.0, x))`` (NaN and -0.0 to 0.0
+            # alike) without two builtin calls each, on the hot path.
             b = d1x * d2x + d1y * d2y
             denom = a * e - b * b
-            s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > eps else 0.0
+            s = (b * f - c * e) / denom if denom > eps else 0.0
+            s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
             t = (b * s + f) / e
             if t < 0.0:
-                t, s = 0.0, min(1.0, max(0.0, -c / a))
+                t, s = 0.0, -c / a
+                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
             elif t > 1.0:
-                t, s = 1.0, min(1.0, max(0.0, (b - c) / a))
+                t, s = 1.0, (b - c) / a
+                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
     dx = px + d1x * s - qx - d2x * t
     dy = py + d1y * s - qy - d2y * t
     return math.hypot(dx, dy)

@@ -273,7 +273,9 @@ def segment_valid(
             return False
         if t >= 1.0:
             return True
-        t = min(1.0, t + max(t_min, sl / lip if lip > 0 else 1.0))
+        dt = sl / lip if lip > 0 else 1.0
+        t += dt if dt > t_min else t_min  # t + max(t_min, dt), capped at 1 below
+        t = t if t < 1.0 else 1.0
         sl = checker.slack(a[0] + t * d0, a[1] + t * d1)
 
 
