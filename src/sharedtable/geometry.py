@@ -305,12 +305,17 @@ def links_distance(la: Links, lb: Links) -> float:
     """Distance [m] between two arms' links (:func:`arm_links`): the least
     :func:`segment_distance_xy` over the four link pairs, the same floats."""
     (a0, a1), (b0, b1) = la, lb
-    return min(
-        _segment_distance(*a0, *b0),
-        _segment_distance(*a0, *b1),
-        _segment_distance(*a1, *b0),
-        _segment_distance(*a1, *b1),
-    )
+    d = _segment_distance(*a0, *b0)  # the least kept first, as ``min`` does, without its call
+    x = _segment_distance(*a0, *b1)
+    if x < d:
+        d = x
+    x = _segment_distance(*a1, *b0)
+    if x < d:
+        d = x
+    x = _segment_distance(*a1, *b1)
+    if x < d:
+        d = x
+    return d
 
 
 def capsule_clearance(
