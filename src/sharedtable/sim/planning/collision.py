@@ -234,7 +234,14 @@ class AllOf:
         return out.reshape(q.shape[:-1])
 
     def slack(self, q0: float, q1: float) -> float:
-        return min(c.slack(q0, q1) for c in self.checkers)
+        """The least member slack [m] (kept first when equal, as ``min`` does)."""
+        first, *rest = self.checkers
+        least = first.slack(q0, q1)
+        for c in rest:
+            s = c.slack(q0, q1)
+            if s < least:
+                least = s
+        return least
 
     def valid(self, q0: float, q1: float) -> bool:
         return self.slack(q0, q1) >= 0.0
