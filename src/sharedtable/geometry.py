@@ -231,6 +231,10 @@ def _unit(x: np.ndarray) -> np.ndarray:
     return np.minimum(np.maximum(x, 0.0), 1.0)
 
 
+Link = tuple[float, float, float, float, float]  # start, direction, squared length [m, m^2]
+Links = tuple[Link, ...]
+
+
 def segment_distance_xy(p0, p1, q0, q1) -> float:
     """Distance [m] between two segments given as plain ``(x, y)`` pairs: the scalar twin of
     :func:`segment_distance` (Ericson 5.1.9), for one query on the hot path."""
@@ -238,12 +242,15 @@ def segment_distance_xy(p0, p1, q0, q1) -> float:
     d2x, d2y = q1[0] - q0[0], q1[1] - q0[1]
     a = d1x * d1x + d1y * d1y
     e = d2x * d2x + d2y * d2y
-    return _segment_distance(p0[0], p0[1], d1x, d1y, a, q0[0], q0[1], d2x, d2y, e)
+    return _segment_distance((p0[0], p0[1], d1x, d1y, a), (q0[0], q0[1], d2x, d2y, e))
 
 
-def _segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
-    """:func:`segment_distance_xy` of ``p + s d1`` and ``q + t d2`` given the directions and
-    their squared lengths ``a``, ``e`` (plain floats; shared by the callers that reuse them)."""
+def _segment_distance(p: Link, q: Link) -> float:
+    """:func:`segment_distance_xy` of ``p + s d1`` and ``q + t d2``, each given as a
+    :data:`Link` ``(x, y, dx, dy, dx^2 + dy^2)`` (plain floats; shared by the callers that
+    reuse them)."""
+    px, py, d1x, d1y, a = p
+    qx, qy, d2x, d2y, e = q
     rx, ry = px - qx, py - qy
     f = d2x * rx + d2y * ry
     eps = 1e-15
@@ -289,9 +296,6 @@ def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
     return links_distance(arm_links(pa), arm_links(pb)) - radius_a - radius_b
 
 
-Links = tuple[tuple[float, float, float, float, float], ...]
-
-
 def arm_links(points) -> Links:
     """An arm's two links from its (base, elbow, hand) points [m]: per link its start, its
     direction and its squared length ``(x, y, dx, dy, dx^2 + dy^2)``, as
@@ -305,14 +309,14 @@ def links_distance(la: Links, lb: Links) -> float:
     """Distance [m] between two arms' links (:func:`arm_links`): the least
     :func:`segment_distance_xy` over the four link pairs, the same floats."""
     (a0, a1), (b0, b1) = la, lb
-    d = _segment_distance(*a0, *b0)  # the least kept first, as ``min`` does, without its call
-    x = _segment_distance(*a0, *b1)
+    d = _segment_distance(a0, b0)  # the least kept first, as ``min`` does, without its call
+    x = _segment_distance(a0, b1)
     if x < d:
         d = x
-    x = _segment_distance(*a1, *b0)
+    x = _segment_distance(a1, b0)
     if x < d:
         d = x
-    x = _segment_distance(*a1, *b1)
+    x = _segment_distance(a1, b1)
     if x < d:
         d = x
     return d

@@ -170,4 +170,4 @@ def test_written_out_clamps_give_the_builtin_clamps_floats(v, degenerate):
     elif degenerate == "second point":
         d2x = d2y = 0.0
     args = (px, py, d1x, d1y, d1x * d1x + d1y * d1y, qx, qy, d2x, d2y, d2x * d2x + d2y * d2y)
-    assert _segment_distance(*args) == _segment_distance_with_builtins(*args)
+    assert _segment_distance(args[:5], args[5:]) == _segment_distance_with_builtins(*args)
