@@ -79,6 +79,21 @@ class ArmGeometry:
         hand = (ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2))
         return ((bx, by), (ex, ey), hand)
 
+    def links(self, q1: float, q2: float) -> Links:
+        """The arm's two links at one configuration [rad], as :func:`arm_links` of
+        :meth:`points` gives them (the same operations, without the intermediate points; the
+        hot path of the scalar clearances)."""
+        bx, by = self.base_xy
+        a1 = self.heading + q1
+        ex, ey = bx + self.link1 * math.cos(a1), by + self.link1 * math.sin(a1)
+        a2 = a1 + q2
+        hx, hy = ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2)
+        d1x, d1y, d2x, d2y = ex - bx, ey - by, hx - ex, hy - ey
+        return (
+            (bx, by, d1x, d1y, d1x * d1x + d1y * d1y),
+            (ex, ey, d2x, d2y, d2x * d2x + d2y * d2y),
+        )
+
     def hand(self, q: np.ndarray) -> np.ndarray:
         """Hand position (..., 2) [m]."""
         return self.fk(q)[..., 2, :]

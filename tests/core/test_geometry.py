@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from sharedtable.board import Cell, Owner, Slot
 from sharedtable.geometry import (
     arm_clearance,
+    arm_links,
     capsule_clearance,
     points_clearance,
     segment_distance,
@@ -171,3 +172,14 @@ def test_written_out_clamps_give_the_builtin_clamps_floats(v, degenerate):
         d2x = d2y = 0.0
     args = (px, py, d1x, d1y, d1x * d1x + d1y * d1y, qx, qy, d2x, d2y, d2x * d2x + d2y * d2y)
     assert _segment_distance(args[:5], args[5:]) == _segment_distance_with_builtins(*args)
+
+
+def test_links_at_a_configuration_are_arm_links_of_its_points(layouts):
+    g = layouts["hard"].geometry
+    rng = np.random.default_rng(20)
+    for owner in Owner:
+        arm = g.arm(owner)
+        lim = arm.limits
+        for _ in range(500):
+            q1, q2 = (float(v) for v in lim[:, 0] + rng.random(2) * (lim[:, 1] - lim[:, 0]))
+            assert arm.links(q1, q2) == arm_links(arm.points(q1, q2))

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sharedtable.geometry import ArmGeometry, arm_links, links_distance
+from sharedtable.geometry import ArmGeometry, links_distance
 from sharedtable.sim.motion import ArmMotion, Coast
 from sharedtable.sim.trajectory import Trajectory
 
@@ -120,8 +120,8 @@ def ordinary_steps(
     if htraj:
         reach += step_reach(harm, htraj, hclock, dt)
         dev_h = _moved(harm, hum.q, htraj.at(hclock))
-    rlinks = arm_links(rarm.points(*rob.q))  # the robot as the next step's clearance sees it
-    hlinks = arm_links(harm.points(*hum.q))
+    rlinks = rarm.links(*rob.q)  # the robot as the next step's clearance sees it
+    hlinks = harm.links(*hum.q)
     known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
     spare = SLACK_M
     if last is not None:  # measured before the arms' last motions
@@ -141,9 +141,9 @@ def ordinary_steps(
         # Skipped: certainly quiet, and no lower than the smallest clearance so far.
         if not (known - bound > floor and known + bound < hi):
             if rtraj and steps:
-                rlinks = arm_links(rarm.points(*rtraj.at(rclock)))
+                rlinks = rarm.links(*rtraj.at(rclock))
             if htraj:
-                hlinks = arm_links(harm.points(*htraj.at(hnext)))
+                hlinks = harm.links(*htraj.at(hnext))
             c = links_distance(rlinks, hlinks) - ra - ha  # = points_clearance
             if not lo < c < hi:
                 break

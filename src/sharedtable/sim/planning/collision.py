@@ -160,7 +160,7 @@ class ArmObstacleChecker:
         known = self._clearances.get((q0, q1))
         if known is not None:
             return known
-        c = links_distance(arm_links(self.arm.points(q0, q1)), self._obs_links) - self._rr
+        c = links_distance(self.arm.links(q0, q1), self._obs_links) - self._rr
         if len(self._clearances) < self._CLEARANCES_KEPT:
             self._clearances[(q0, q1)] = c
         return c
