@@ -299,9 +299,8 @@ def _segment_distance(p: Link, q: Link) -> float:
 def arm_clearance(arm_a: ArmGeometry, qa, arm_b: ArmGeometry, qb) -> float:
     """Capsule clearance [m] between two arms at one configuration each: the scalar twin of
     :func:`capsule_clearance` (plain Python floats, no numpy overhead)."""
-    pa = arm_a.points(qa[0], qa[1])
-    pb = arm_b.points(qb[0], qb[1])
-    return points_clearance(pa, pb, arm_a.radius, arm_b.radius)
+    la, lb = arm_a.links(qa[0], qa[1]), arm_b.links(qb[0], qb[1])
+    return links_distance(la, lb) - arm_a.radius - arm_b.radius  # = points_clearance
 
 
 def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
