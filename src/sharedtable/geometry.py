@@ -79,6 +79,21 @@ class ArmGeometry:
         hand = (ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2))
         return ((bx, by), (ex, ey), hand)
 
+    def links(self, q1: float, q2: float) -> Links:
+        """The arm's two links at one configuration [rad], as :func:`arm_links` of
+        :meth:`points` gives them (the same operations, without the intermediate points; the
+        hot path of the scalar clearances)."""
+        bx, by = self.base_xy
+        a1 = self.heading + q1
+        ex, ey = bx + self.link1 * math.cos(a1), by + self.link1 * math.sin(a1)
+        a2 = a1 + q2
+        hx, hy = ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2)
+        d1x, d1y, d2x, d2y = ex - bx, ey - by, hx - ex, hy - ey
+        return (
+            (bx, by, d1x, d1y, d1x * d1x + d1y * d1y),
+            (ex, ey, d2x, d2y, d2x * d2x + d2y * d2y),
+        )
+
     def hand(self, q: np.ndarray) -> np.ndarray:
         """Hand position (..., 2) [m]."""
         return self.fk(q)[..., 2, :]
@@ -203,9 +218,11 @@ def segment_distance_pre(
     (2, ...) [m] (x then y, so each coordinate is a contiguous array), ``a = |d1|^2`` and
     ``e = |d2|^2`` are (...) [m^2], all broadcast. Same arithmetic, operation for operation, as
     :func:`segment_distance` on non-degenerate segments, so the results are bit-identical
-    (tested); it only skips the degenerate branches and the axis reductions.
+    (tested); it only skips the degenerate branches and the axis reductions, and clamps to
+    [0, 1] by ``minimum(maximum(x, 0), 1)`` (the values of ``numpy.clip`` without its call
+    overhead; a zero's sign, the only possible difference, cannot reach the distance).
     """
-    if not (np.all(a > 1e-15) and np.all(e > 1e-15)):
+    if not ((np.asarray(a) > 1e-15).all() and (np.asarray(e) > 1e-15).all()):
         raise ValueError("segment_distance_pre needs segments of positive length")
     (px, py), (d1x, d1y), (qx, qy), (d2x, d2y) = p0, d1, q0, d2
     rx = px - qx
@@ -215,13 +232,22 @@ def segment_distance_pre(
     b = d1x * d2x + d1y * d2y
     denom = a * e - b * b
     pos = denom > 1e-15
-    s = np.where(pos, np.clip((b * f - c * e) / np.where(pos, denom, 1.0), 0, 1), 0.0)
+    s = np.where(pos, _unit((b * f - c * e) / np.where(pos, denom, 1.0)), 0.0)
     t = (b * s + f) / e
-    s = np.where(t < 0, np.clip(-c / a, 0, 1), np.where(t > 1, np.clip((b - c) / a, 0, 1), s))
-    t = np.clip(t, 0, 1)
+    s = np.where(t < 0, _unit(-c / a), np.where(t > 1, _unit((b - c) / a), s))
+    t = _unit(t)
     dx = (px + d1x * s) - (qx + d2x * t)
     dy = (py + d1y * s) - (qy + d2y * t)
     return np.sqrt(dx * dx + dy * dy)
+
+
+def _unit(x: np.ndarray) -> np.ndarray:
+    """``x`` clamped to [0, 1] (``numpy.clip(x, 0, 1)`` for finite ``x``)."""
+    return np.minimum(np.maximum(x, 0.0), 1.0)
+
+
+Link = tuple[float, float, float, float, float]  # start, direction, squared length [m, m^2]
+Links = tuple[Link, ...]
 
 
 def segment_distance_xy(p0, p1, q0, q1) -> float:
@@ -231,12 +257,15 @@ def segment_distance_xy(p0, p1, q0, q1) -> float:
     d2x, d2y = q1[0] - q0[0], q1[1] - q0[1]
     a = d1x * d1x + d1y * d1y
     e = d2x * d2x + d2y * d2y
-    return _segment_distance(p0[0], p0[1], d1x, d1y, a, q0[0], q0[1], d2x, d2y, e)
+    return _segment_distance((p0[0], p0[1], d1x, d1y, a), (q0[0], q0[1], d2x, d2y, e))
 
 
-def _segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
-    """:func:`segment_distance_xy` of ``p + s d1`` and ``q + t d2`` given the directions and
-    their squared lengths ``a``, ``e`` (plain floats; shared by the callers that reuse them)."""
+def _segment_distance(p: Link, q: Link) -> float:
+    """:func:`segment_distance_xy` of ``p + s d1`` and ``q + t d2``, each given as a
+    :data:`Link` ``(x, y, dx, dy, dx^2 + dy^2)`` (plain floats; shared by the callers that
+    reuse them)."""
+    px, py, d1x, d1y, a = p
+    qx, qy, d2x, d2y, e = q
     rx, ry = px - qx, py - qy
     f = d2x * rx + d2y * ry
     eps = 1e-15
@@ -249,14 +278,19 @@ def _segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
         if e <= eps:
             t, s = 0.0, min(1.0, max(0.0, -c / a))
         else:
+            # Clamps to [0, 1] written out: ``min(1.0, max(0.0, x))`` (NaN and -0.0 to 0.0
+            # alike) without two builtin calls each, on the hot path.
             b = d1x * d2x + d1y * d2y
             denom = a * e - b * b
-            s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > eps else 0.0
+            s = (b * f - c * e) / denom if denom > eps else 0.0
+            s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
             t = (b * s + f) / e
             if t < 0.0:
-                t, s = 0.0, min(1.0, max(0.0, -c / a))
+                t, s = 0.0, -c / a
+                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
             elif t > 1.0:
-                t, s = 1.0, min(1.0, max(0.0, (b - c) / a))
+                t, s = 1.0, (b - c) / a
+                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
     dx = px + d1x * s - qx - d2x * t
     dy = py + d1y * s - qy - d2y * t
     return math.hypot(dx, dy)
@@ -265,9 +299,8 @@ def _segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
 def arm_clearance(arm_a: ArmGeometry, qa, arm_b: ArmGeometry, qb) -> float:
     """Capsule clearance [m] between two arms at one configuration each: the scalar twin of
     :func:`capsule_clearance` (plain Python floats, no numpy overhead)."""
-    pa = arm_a.points(qa[0], qa[1])
-    pb = arm_b.points(qb[0], qb[1])
-    return points_clearance(pa, pb, arm_a.radius, arm_b.radius)
+    la, lb = arm_a.links(qa[0], qa[1]), arm_b.links(qb[0], qb[1])
+    return links_distance(la, lb) - arm_a.radius - arm_b.radius  # = points_clearance
 
 
 def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
@@ -275,9 +308,6 @@ def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
     (:meth:`ArmGeometry.points`) and link radii [m]: :func:`arm_clearance` for a caller that
     reuses an arm's points."""
     return links_distance(arm_links(pa), arm_links(pb)) - radius_a - radius_b
-
-
-Links = tuple[tuple[float, float, float, float, float], ...]
 
 
 def arm_links(points) -> Links:
@@ -293,12 +323,17 @@ def links_distance(la: Links, lb: Links) -> float:
     """Distance [m] between two arms' links (:func:`arm_links`): the least
     :func:`segment_distance_xy` over the four link pairs, the same floats."""
     (a0, a1), (b0, b1) = la, lb
-    return min(
-        _segment_distance(*a0, *b0),
-        _segment_distance(*a0, *b1),
-        _segment_distance(*a1, *b0),
-        _segment_distance(*a1, *b1),
-    )
+    d = _segment_distance(a0, b0)  # the least kept first, as ``min`` does, without its call
+    x = _segment_distance(a0, b1)
+    if x < d:
+        d = x
+    x = _segment_distance(a1, b0)
+    if x < d:
+        d = x
+    x = _segment_distance(a1, b1)
+    if x < d:
+        d = x
+    return d
 
 
 def capsule_clearance(

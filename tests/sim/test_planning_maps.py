@@ -12,8 +12,8 @@ from sharedtable.geometry import capsule_clearance, segment_distance, segment_di
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
-from sharedtable.sim.planning.grid import config_grid
-from sharedtable.sim.planning.maps import grid_map
+from sharedtable.sim.planning.grid import config_grid, grid_links
+from sharedtable.sim.planning.maps import PoseDistances, grid_map
 
 N = 96
 
@@ -157,6 +157,53 @@ def test_cached_maps_equal_the_checkers_own_validity(arms, owner):
     assert cache_stats()["grid maps"] == (1, 1)
 
 
+def full_grid_distances(arm, other, q_other) -> np.ndarray:
+    """Every node's centre-line distance by the full-grid kernel (as the maps were computed
+    before the row bound): each arm link against each obstacle link, the least."""
+    links = grid_links(arm, N)
+    seg_s, seg_e = other.segments(np.asarray(q_other, dtype=float))
+    out = None
+    for q0, q1 in zip(seg_s, seg_e, strict=True):
+        d2 = q1 - q0
+        e = np.sum(d2 * d2)
+        per_row = segment_distance_pre(*links.link1, q0, d2, e)
+        d = np.minimum(np.repeat(per_row, N), segment_distance_pre(*links.link2, q0, d2, e))
+        out = d if out is None else np.minimum(out, d)
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(list(Owner)),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.lists(st.floats(0.0, 0.12), min_size=1, max_size=4),
+)
+def test_row_bounded_distances_give_the_full_maps(arms, owner, u0, u1, margins):
+    """The free nodes of a pose, margin after margin on one (lazily filled) object, are bit
+    for bit those of every node's distance by the full-grid kernel; the bound spares rows."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+    lim = other.limits
+    q_other = (lim[0, 0] + u0 * (lim[0, 1] - lim[0, 0]), lim[1, 0] + u1 * (lim[1, 1] - lim[1, 0]))
+    full = full_grid_distances(arm, other, q_other) - (arm.radius + other.radius)
+    pd = PoseDistances(arm, other, q_other, N)
+    for m in [*margins, 0.02, 0.0]:
+        assert np.array_equal(pd.free(m), full >= m)
+    assert np.all(pd.elbow_bound <= np.nanmin(pd._link2, axis=1, initial=np.inf))
+
+
+def test_row_bound_spares_most_rows(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(9)
+    spared = []
+    for _ in range(10):
+        pd = PoseDistances(human, robot, random_q(robot, rng), N)
+        pd.free(0.02)
+        spared.append(1.0 - pd._done.mean())
+    assert np.mean(spared) > 0.5
+
+
 def test_all_of_map_is_the_and_of_its_members(arms):
     g, robot, human = arms
     rng = np.random.default_rng(5)
@@ -168,6 +215,8 @@ def test_all_of_map_is_the_and_of_its_members(arms):
         expected = reference_free(chk, nodes) & reference_free(rest, nodes)
         assert np.array_equal(grid_map(both.key, N).free, expected)
         assert np.array_equal(reference_free(both, nodes), expected)
+        q = np.stack([random_q(robot, rng) for _ in range(60)]).reshape(5, 12, 2)
+        assert np.array_equal(both.valid_many(q), chk.valid_many(q) & rest.valid_many(q))
 
 
 def test_free_edges_by_shifted_views_equal_indexing():
@@ -369,3 +418,140 @@ def test_coarse_first_dense_checks_give_the_same_answers(arms):
         assert np.array_equal(got, full._segments_valid(a, bs, chk))
         mixed += 0 < got.sum() < len(got)
     assert mixed >= 5
+
+
+def test_visible_nodes_by_bound_equal_stepping_every_segment(arms):
+    """The planner's visible end nodes (segments settled by the slack bound where it holds)
+    are exactly those whose every segment passes safe stepping, from starts near and far from
+    the obstacle, including relaxed margins; the bound settles some of them."""
+    g, robot, human = arms
+    rng = np.random.default_rng(15)
+    planner = ExactGridPlanner(grid=N)
+    grid = config_grid(tuple(map(tuple, human.limits)), N)
+    by_bound = stepped = 0
+    for _ in range(60):
+        chk = ArmObstacleChecker(human, robot, random_q(robot, rng), 0.02)
+        q = random_q(human, rng)
+        chk = chk.relaxed_for(q)
+        clear_caches()
+        gm = grid_map(chk.key, N)
+        cand = np.flatnonzero(grid.near(q, 3.01 * grid.cell) & gm.free)
+        expected = [k for k in cand if chk.segment_valid(q, grid.nodes[k], planner.step)]
+        assert planner._visible(q, cand, gm, chk).tolist() == expected
+        dq = np.abs(grid.nodes[cand] - q)
+        reach = (human.link1 + human.link2) * dq[:, 0] + human.link2 * dq[:, 1]
+        sure = chk.slack(*q) + gm.slack_bound[cand] - reach > 2e-9
+        by_bound += int(sure.sum())
+        stepped += int((~sure).sum())
+    assert by_bound and stepped
+
+
+def reference_cut_corners(planner, path, checker):
+    """Corner cutting as first written: fraction by fraction, largest first, each tested on
+    the corners no larger fraction suited."""
+    arm = checker.arm
+    h = planner.step * planner.CUT_STEP_FRACTION
+    strict = checker.tightened(0.5 * (arm.link1 + 2.0 * arm.link2) * h)
+    for _ in range(planner.refine_rounds):
+        inner = np.arange(1, len(path) - 1)
+        if not inner.size:
+            break
+        cut_a, cut_b = path[inner].copy(), path[inner].copy()
+        done = np.zeros(inner.size, dtype=bool)
+        for f in planner.CUTS:
+            todo = np.flatnonzero(~done)
+            if not todo.size:
+                break
+            k = inner[todo]
+            a = path[k] + f * (path[k - 1] - path[k])
+            b = path[k] + f * (path[k + 1] - path[k])
+            ok = planner._segments_valid(a, b, strict, step=h)
+            cut_a[todo[ok]], cut_b[todo[ok]] = a[ok], b[ok]
+            done[todo[ok]] = True
+        if not done.any():
+            break
+        pieces = [path[:1]]
+        for i in range(inner.size):
+            pieces.append(np.stack([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
+        pieces.append(path[-1:])
+        path = np.concatenate(pieces)
+    return path
+
+
+def test_batched_corner_cuts_equal_the_fraction_by_fraction_cuts(arms):
+    """On seeded solved queries around the human, the cut path is exactly the one the
+    fraction-by-fraction rounds give."""
+    g, robot, human = arms
+    rng = np.random.default_rng(16)
+    planner = ExactGridPlanner(grid=N, refine_rounds=3)
+    compared = changed = 0
+    while compared < 12:
+        qh = human.choose_ik(g.cell_xy(Cell(int(rng.integers(g.rows)), int(rng.integers(g.cols)))))
+        chk = ArmObstacleChecker(robot, human, qh, 0.02)
+        start, goal = random_q(robot, rng), random_q(robot, rng)
+        if not (chk.valid(*start) and chk.valid(*goal)) or chk.segment_valid(start, goal, 0.02):
+            continue
+        path = planner._grid_path(start, goal, chk)
+        if path is None:
+            continue
+        path = planner._relax(planner._shortcut(path, chk), chk)
+        cut = planner._cut_corners(path, chk)
+        assert np.array_equal(cut, reference_cut_corners(planner, path, chk))
+        changed += len(cut) != len(path)
+        compared += 1
+    assert changed
+
+
+def reference_shortcut(planner, path, checker):
+    """Shortcutting as first written: every later vertex tested at once, the farthest
+    visible one kept."""
+    out, i, last = [path[0]], 0, len(path) - 1
+    while i < last:
+        ok = planner._segments_valid(path[i], path[i + 1 :], checker)
+        if not ok.any():
+            return None
+        i = i + 1 + int(np.flatnonzero(ok)[-1])
+        out.append(path[i])
+    return np.array(out)
+
+
+def test_far_end_first_shortcuts_equal_testing_every_vertex(arms):
+    """On seeded grid paths around the human (robot with the keep-out, and the human around
+    the robot), shortcutting from the far end back keeps exactly the vertices it kept."""
+    g, robot, human = arms
+    rng = np.random.default_rng(17)
+    planner = ExactGridPlanner(grid=N)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    compared = 0
+    while compared < 16:
+        arm, other = (robot, human) if compared % 2 else (human, robot)
+        chk = ArmObstacleChecker(arm, other, random_q(other, rng), 0.02)
+        chk = AllOf([chk, rest]) if arm is robot else chk
+        start, goal = random_q(arm, rng), random_q(arm, rng)
+        if not (chk.valid(*start) and chk.valid(*goal)) or chk.segment_valid(start, goal, 0.02):
+            continue
+        path = planner._grid_path(start, goal, chk)
+        if path is None:
+            continue
+        got, ref = planner._shortcut(path, chk), reference_shortcut(planner, path, chk)
+        assert (got is None) == (ref is None)
+        if got is not None:
+            assert np.array_equal(got, ref)
+        compared += 1
+
+
+def test_remembered_clearances_are_the_computed_ones(arms):
+    """A checker's scalar clearances, remembered per configuration and shared with its
+    relaxed and tightened twins, are exactly those a fresh checker computes."""
+    g, robot, human = arms
+    rng = np.random.default_rng(18)
+    for _ in range(10):
+        q_other = random_q(robot, rng)
+        chk = ArmObstacleChecker(human, robot, q_other, 0.02)
+        qs = [tuple(map(float, random_q(human, rng))) for _ in range(40)]
+        twins = [chk, chk.relaxed_for(np.array(qs[0])), chk.tightened(0.01)]
+        for q in qs + qs[::-1] + qs[:80]:
+            fresh = ArmObstacleChecker(human, robot, q_other, 0.02).clearance_at(*q)
+            for c in twins:
+                assert c.clearance_at(*q) == fresh
+                assert c.slack(*q) == fresh - c.margin

@@ -74,11 +74,25 @@ class ArmObstacleChecker:
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
         self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
+        # Scalar clearances [m] computed so far, by configuration: a query evaluates its start
+        # and goal more than once (relaxing the margin, testing the goal, stepping the
+        # straight line from the start, once per goal), and its relaxed or tightened twins
+        # share them (the clearance does not depend on the margin).
+        self._clearances: dict[tuple[float, float], float] = {}
+
+    _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
 
     @property
     def key(self) -> tuple[Constraint, ...]:
         """The constraints this checker enforces: ``((arm, other, q_other, margin),)``."""
         return (self._key,)
+
+    @functools.cached_property
+    def _lim_tol(self) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds [rad] :meth:`~sharedtable.geometry.ArmGeometry.within_limits` compares
+        with: the joint limits widened by 1e-12 rad."""
+        lim = self.arm.limits
+        return lim[:, 0] - 1e-12, lim[:, 1] + 1e-12
 
     @functools.cached_property
     def _obs_np(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,33 +116,61 @@ class ArmObstacleChecker:
         c = float(self.clearance(q_start))
         if c >= self.margin:
             return self
-        return ArmObstacleChecker(self.arm, self.other, self.q_other, max(0.0, c - 1e-3))
+        return self._with_margin(max(0.0, c - 1e-3))
 
     def tightened(self, delta: float) -> ArmObstacleChecker:
         """The same constraint with the margin grown by ``delta`` [m]."""
-        return ArmObstacleChecker(self.arm, self.other, self.q_other, self.margin + delta)
+        return self._with_margin(self.margin + delta)
+
+    def _with_margin(self, margin: float) -> ArmObstacleChecker:
+        """The same obstacle with another margin [m], sharing the clearances computed."""
+        twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
+        twin._clearances = self._clearances
+        return twin
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         """Clearance [m] for configurations (..., 2) (vectorised): exactly
         :func:`~sharedtable.geometry.capsule_clearance` against the obstacle (tested), by the
-        precomputed-segment kernel with the obstacle's links prepared once."""
+        precomputed-segment kernel with the obstacle's links prepared once and the arm's
+        links written coordinate first straight from its forward kinematics (the operations
+        of :meth:`~sharedtable.geometry.ArmGeometry.fk`, so the same floats)."""
         q = np.asarray(q, dtype=float)
-        starts, ends = self.arm.segments(q.reshape(-1, 2))  # (k, 2 links, 2)
-        d1 = ends - starts
-        a = np.sum(d1 * d1, -1)[:, :, None]
-        p0, d1 = (np.moveaxis(v, -1, 0)[..., None] for v in (starts, d1))  # (2, k, 2, 1)
+        flat = q.reshape(-1, 2)
+        arm = self.arm
+        a1 = arm.heading + flat[:, 0]
+        a2 = a1 + flat[:, 1]
+        # Starts and directions (2 xy, k, 2 links, 1) [m] of the arm's links.
+        p0 = np.empty((2, len(flat), 2, 1))
+        d1 = np.empty((2, len(flat), 2, 1))
+        for c, (b, trig) in enumerate(zip(arm.base_xy, (np.cos, np.sin), strict=True)):
+            elbow = b + arm.link1 * trig(a1)
+            hand = elbow + arm.link2 * trig(a2)
+            p0[c, :, 0, 0] = b
+            p0[c, :, 1, 0] = elbow
+            d1[c, :, 0, 0] = elbow - b
+            d1[c, :, 1, 0] = hand - elbow
+        a = d1[0] * d1[0] + d1[1] * d1[1]
         q0, d2, e = self._obs_np  # (2, 2 links), (2, 2 links), (2 links,)
         dist = segment_distance_pre(p0, d1, a, q0, d2, e).reshape(-1, 4).min(1)
-        return (dist - self.arm.radius - self.other.radius).reshape(q.shape[:-1])
+        return (dist - arm.radius - self.other.radius).reshape(q.shape[:-1])
 
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of
         :meth:`clearance` (equal to round-off, about 1e-16 m)."""
-        return links_distance(arm_links(self.arm.points(q0, q1)), self._obs_links) - self._rr
+        known = self._clearances.get((q0, q1))
+        if known is not None:
+            return known
+        c = links_distance(self.arm.links(q0, q1), self._obs_links) - self._rr
+        if len(self._clearances) < self._CLEARANCES_KEPT:
+            self._clearances[(q0, q1)] = c
+        return c
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
-        """Mask of configurations (..., 2) inside the limits and clear by ``margin``."""
-        return self.arm.within_limits(q) & (self.clearance(q) >= self.margin)
+        """Mask of configurations (..., 2) inside the limits and clear by ``margin``
+        (:meth:`~sharedtable.geometry.ArmGeometry.within_limits`, its bounds prepared once)."""
+        q = np.asarray(q, dtype=float)
+        lo, hi = self._lim_tol
+        return np.all((q >= lo) & (q <= hi), axis=-1) & (self.clearance(q) >= self.margin)
 
     def slack(self, q0: float, q1: float) -> float:
         """Clearance minus margin [m] at one configuration, in plain Python (>= 0: valid);
@@ -179,13 +221,27 @@ class AllOf:
         return self.checkers[0].clearance(q)
 
     def valid_many(self, q: np.ndarray) -> np.ndarray:
-        out = self.checkers[0].valid_many(q)
+        """Each member checks only the configurations the ones before it found valid (the
+        same mask: every configuration's validity is its own)."""
+        q = np.asarray(q, dtype=float)
+        flat = q.reshape(-1, 2)
+        out = self.checkers[0].valid_many(flat)
         for c in self.checkers[1:]:
-            out = out & c.valid_many(q)
-        return out
+            todo = np.flatnonzero(out)
+            if not todo.size:
+                break
+            out[todo] = c.valid_many(flat[todo])
+        return out.reshape(q.shape[:-1])
 
     def slack(self, q0: float, q1: float) -> float:
-        return min(c.slack(q0, q1) for c in self.checkers)
+        """The least member slack [m] (kept first when equal, as ``min`` does)."""
+        first, *rest = self.checkers
+        least = first.slack(q0, q1)
+        for c in rest:
+            s = c.slack(q0, q1)
+            if s < least:
+                least = s
+        return least
 
     def valid(self, q0: float, q1: float) -> bool:
         return self.slack(q0, q1) >= 0.0
@@ -197,13 +253,17 @@ class AllOf:
         return segment_valid(self, qa, qb, step)
 
 
-def segment_valid(checker, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
+def segment_valid(
+    checker, qa: np.ndarray, qb: np.ndarray, step: float, start_slack: float | None = None
+) -> bool:
     """Is the straight joint segment qa -> qb valid? Exact, by safe stepping.
 
     No point of the arm moves farther than ``(l1 + l2) |dq1| + l2 |dq2|`` for a joint change
     ``dq``, so from a configuration with slack ``s`` (clearance beyond the margin) the next
     ``s / L`` of the segment is certainly valid. Steps are at least ``step`` [rad] (max-norm),
     which is then the resolution, as for dense checking, where the slack is nearly zero.
+    ``start_slack``: ``checker.slack`` at ``qa``, if the caller has it (segments from one
+    start).
     """
     a, b = (float(qa[0]), float(qa[1])), (float(qb[0]), float(qb[1]))
     d0, d1 = b[0] - a[0], b[1] - a[1]
@@ -214,13 +274,16 @@ def segment_valid(checker, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
         return checker.slack(*a) >= 0.0
     t_min = step / span
     t = 0.0
+    sl = checker.slack(*a) if start_slack is None else start_slack
     while True:
-        sl = checker.slack(a[0] + t * d0, a[1] + t * d1)
         if sl < 0.0:
             return False
         if t >= 1.0:
             return True
-        t = min(1.0, t + max(t_min, sl / lip if lip > 0 else 1.0))
+        dt = sl / lip if lip > 0 else 1.0
+        t += dt if dt > t_min else t_min  # t + max(t_min, dt), capped at 1 below
+        t = t if t < 1.0 else 1.0
+        sl = checker.slack(a[0] + t * d0, a[1] + t * d1)
 
 
 def densify(path: np.ndarray, step: float) -> np.ndarray:

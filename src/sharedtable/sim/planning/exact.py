@@ -23,10 +23,16 @@ import numpy as np
 
 from sharedtable.sim.planning import PlanResult
 from sharedtable.sim.planning.cache import LruCache
-from sharedtable.sim.planning.collision import StateChecker
+from sharedtable.sim.planning.collision import StateChecker, segment_valid
 from sharedtable.sim.planning.maps import GridMap, grid_map
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
+
+# A segment is valid without stepping when its slack bound exceeds this [m] (round-off in the
+# slacks, about 1e-15 m, aside) and its ends lie this far [rad] inside the joint limits (so
+# no rounded sample falls outside).
+_SURE_M = 2e-9
+_INSIDE_RAD = 1e-9
 
 
 class ExactGridPlanner:
@@ -47,6 +53,8 @@ class ExactGridPlanner:
     CUT_STEP_FRACTION = 0.25
     # Dense checks of more samples than this test a subset first (same answer, less work).
     COARSE_FIRST = 256
+    # Shortcutting tests this many farthest segments first (:meth:`_farthest_visible`).
+    FARTHEST_FIRST = 4
 
     def __init__(
         self, grid: int = 96, step: float = 0.02, relax_passes: int = 12, refine_rounds: int = 0
@@ -98,7 +106,7 @@ class ExactGridPlanner:
         close = [self._close_free(q, gm, checker) for q in ends]
         if not (close[0].size and close[1].size and gm.connected(*close)):
             return None
-        near = [self._visible(q, c, nodes, checker) for q, c in zip(ends, close, strict=True)]
+        near = [self._visible(q, c, gm, checker) for q, c in zip(ends, close, strict=True)]
         if not (near[0].size and near[1].size and gm.connected(*near)):
             return None
         links_w = [np.linalg.norm(nodes[k] - q, axis=1) for k, q in zip(near, ends, strict=True)]
@@ -109,11 +117,14 @@ class ExactGridPlanner:
         # of the kept edges (sorted, as the grid stores them) plus the two virtual rows.
         keep = gm.keep
         for _ in range(30):
-            indptr = gm.indptr if keep is gm.keep else grid.indptr(keep)
+            if keep is gm.keep:
+                indptr, (kept_w, kept_j) = gm.indptr, gm.kept_edges
+            else:
+                indptr, kept_w, kept_j = grid.indptr(keep), grid.ew[keep], ej[keep]
             graph = csr_matrix(
                 (
-                    np.concatenate([grid.ew[keep], *links_w]),
-                    np.concatenate([ej[keep], *near]),
+                    np.concatenate([kept_w, *links_w]),
+                    np.concatenate([kept_j, *near]),
                     np.concatenate([indptr, indptr[-1] + tail]),
                 ),
                 shape=(n_all + 2, n_all + 2),
@@ -143,9 +154,30 @@ class ExactGridPlanner:
         cell = (lim[:, 1] - lim[:, 0]) / (self.grid - 1)
         return np.flatnonzero(gm.grid.near(q, 2.01 * cell) & gm.free)
 
-    def _visible(self, q, cand, nodes, checker) -> np.ndarray:
-        """The nodes ``cand`` reachable from ``q`` in a straight collision-free line."""
-        ok = [k for k in cand if checker.segment_valid(q, nodes[k], self.step)]
+    def _visible(self, q, cand, gm: GridMap, checker) -> np.ndarray:
+        """The nodes ``cand`` reachable from ``q`` in a straight collision-free line, as
+        :func:`~sharedtable.sim.planning.collision.segment_valid` decides.
+
+        No point of the arm moves farther than ``L = (l1 + l2)|dq1| + l2|dq2|`` along a
+        segment, so its slack is at least ``max(s_q - L t, s_n - L (1 - t))`` at ``t``, and
+        all of it is valid if ``s_q + s_n - L`` is positive (by more than round-off; ``s_n``
+        from the map's :attr:`~GridMap.slack_bound`), with both ends inside the joint limits:
+        every sample of the stepping would be valid. Only the other candidates are stepped,
+        from the start's slack computed once.
+        """
+        nodes = gm.grid.nodes[cand]
+        s_q = checker.slack(float(q[0]), float(q[1]))
+        arm, lim = checker.arm, checker.arm.limits
+        dq = np.abs(nodes - q)
+        reach = (arm.link1 + arm.link2) * dq[:, 0] + arm.link2 * dq[:, 1]
+        inside = np.all((nodes > lim[:, 0] + _INSIDE_RAD) & (nodes < lim[:, 1] - _INSIDE_RAD), 1)
+        inside &= bool(np.all((q > lim[:, 0] + _INSIDE_RAD) & (q < lim[:, 1] - _INSIDE_RAD)))
+        sure = inside & (s_q >= 0.0) & (s_q + gm.slack_bound[cand] - reach > _SURE_M)
+        ok = [
+            k
+            for k, node, clear in zip(cand, nodes, sure, strict=True)
+            if clear or segment_valid(checker, q, node, self.step, start_slack=s_q)
+        ]
         return np.array(ok, dtype=int)
 
     def _segments_valid(
@@ -175,17 +207,34 @@ class ExactGridPlanner:
         return ok
 
     def _shortcut(self, path: np.ndarray, checker) -> np.ndarray | None:
+        """Greedy shortcutting: from each kept vertex, on to the farthest one it sees."""
         out = [path[0]]
         i = 0
         last = len(path) - 1
         while i < last:
-            ok = self._segments_valid(path[i], path[i + 1 :], checker)
-            if not ok.any():
+            j = self._farthest_visible(path, i, checker)
+            if j is None:
                 return None
-            j = i + 1 + int(np.flatnonzero(ok)[-1])
             out.append(path[j])
             i = j
         return np.array(out)
+
+    def _farthest_visible(self, path: np.ndarray, i: int, checker) -> int | None:
+        """The largest ``j > i`` whose segment ``path[i] -> path[j]`` is valid, else None.
+
+        Tested from the far end back, :attr:`FARTHEST_FIRST` segments at first and twice as
+        many each time after, so only the segments beyond the answer and a few before it are
+        checked (the visible ones, which are checked sample by sample to the end, are mostly
+        before it); each segment's validity does not depend on its batch.
+        """
+        hi, size = len(path), self.FARTHEST_FIRST
+        while hi > i + 1:
+            lo = max(i + 1, hi - size)
+            ok = self._segments_valid(path[i], path[lo:hi], checker)
+            if ok.any():
+                return lo + int(np.flatnonzero(ok)[-1])
+            hi, size = lo, 2 * size
+        return None
 
     def _relax(self, path: np.ndarray, checker) -> np.ndarray:
         """Pull each vertex towards its neighbours' midpoint (by 1, 1/2, 1/4 or 1/8 of the way:
@@ -262,18 +311,27 @@ class ExactGridPlanner:
             inner = np.arange(1, len(path) - 1)
             if not inner.size:
                 break
-            cut_a, cut_b = path[inner].copy(), path[inner].copy()
+            p = path[inner]
+            cut_a, cut_b = p.copy(), p.copy()
             done = np.zeros(inner.size, dtype=bool)
-            for f in self.CUTS:
+            # The largest cut of every corner first (it usually holds after the first round),
+            # then every smaller one of the corners it did not suit, in one batch (they are
+            # short: a call per fraction costs more); each corner takes its largest valid cut.
+            for group in (self.CUTS[:1], self.CUTS[1:]):
                 todo = np.flatnonzero(~done)
                 if not todo.size:
                     break
+                f = np.array(group)[:, None, None]
                 k = inner[todo]
-                a = path[k] + f * (path[k - 1] - path[k])
+                a = path[k] + f * (path[k - 1] - path[k])  # (fractions, corners, 2)
                 b = path[k] + f * (path[k + 1] - path[k])
-                ok = self._segments_valid(a, b, strict, step=h)
-                cut_a[todo[ok]], cut_b[todo[ok]] = a[ok], b[ok]
-                done[todo[ok]] = True
+                ok = self._segments_valid(a.reshape(-1, 2), b.reshape(-1, 2), strict, step=h)
+                ok = ok.reshape(len(group), todo.size)
+                hit = ok.any(0)
+                best = np.argmax(ok, axis=0)[hit]  # the first valid fraction, largest first
+                cut_a[todo[hit]] = a[best, np.flatnonzero(hit)]
+                cut_b[todo[hit]] = b[best, np.flatnonzero(hit)]
+                done[todo[hit]] = True
             if not done.any():
                 break
             pieces = [path[:1]]
