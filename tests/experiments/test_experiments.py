@@ -82,9 +82,9 @@ def test_stale_rows_are_not_reused(tmp_path):
     second = run_experiment(load_experiment(spec), out, progress=False)
     assert (second.executed, second.reused) == (2, 2)
     changed = second.results[second.results["layout"] == "b"]
-    assert set(changed["layout_hash"]) != set(
-        first.results[first.results["layout"] == str(lay_b)]["layout_hash"]
-    )
+    before = first.results[first.results["layout"] == "b"]
+    assert len(before) == len(changed) == 2
+    assert set(changed["layout_hash"]).isdisjoint(before["layout_hash"])
     # A simulator parameter changes every run.
     third = run_experiment(load_experiment(spec, sim={"grasp_dwell_s": 0.5}), out, progress=False)
     assert (third.executed, third.reused) == (4, 0)
