@@ -131,37 +131,25 @@ def synthetic_rig(
         raise SharedTableError(f"unknown backend {backend!r}; choose from {', '.join(BACKENDS)}")
     config = config or SimConfig()
     clock = time.monotonic if realtime else ManualClock()
-    robot_backend = None
-    if backend == "sim":
-        limit = config.max_episode_s if max_trial_s is None else max_trial_s
-        config = config.with_overrides(max_episode_s=limit)
-        table = SimTable(
-            layout,
-            clock,
-            human=human,
-            human_options=human_options,
-            seed=seed,
-            config=config,
-            planner=planner,
-            scan_delay_s=scan_delay_s,
-        )
-        arm: LiveArm = SimArm(table)
-    else:
-        limit = EXTERNAL_TRIAL_S if max_trial_s is None else max_trial_s
-        config = config.with_overrides(max_episode_s=limit)
-        robot_backend = make_robot_backend(backend, layout, clock, backend_options)
-        table = SimTable(
-            layout,
-            clock,
-            human=human,
-            human_options=human_options,
-            seed=seed,
-            config=config,
-            planner=planner,
-            scan_delay_s=scan_delay_s,
-            external_robot=robot_backend,
-        )
-        arm = PrimitiveArm(robot_backend)
+    simulated = backend == "sim"
+    default_limit = config.max_episode_s if simulated else EXTERNAL_TRIAL_S
+    limit = default_limit if max_trial_s is None else max_trial_s
+    config = config.with_overrides(max_episode_s=limit)
+    robot_backend = (
+        None if simulated else make_robot_backend(backend, layout, clock, backend_options)
+    )
+    table = SimTable(
+        layout,
+        clock,
+        human=human,
+        human_options=human_options,
+        seed=seed,
+        config=config,
+        planner=planner,
+        scan_delay_s=scan_delay_s,
+        external_robot=robot_backend,
+    )
+    arm: LiveArm = SimArm(table) if simulated else PrimitiveArm(robot_backend)
     g = layout.geometry
     camera = SyntheticCamera(
         table.snapshot,

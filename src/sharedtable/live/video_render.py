@@ -33,9 +33,11 @@ from sharedtable.perception.synthetic import (
     _fill,
     _proj,
     _rect,
+    block_truth,
     capsule_polygon,
     glove_clearance,
     robot_arm,
+    visible_fraction,
 )
 
 NOISE_LEVELS = 256
@@ -139,7 +141,7 @@ class VideoRenderer:
         truth = GroundTruth(
             table_to_image=self._h1,
             blocks=[
-                self._visibility(b, poly, occluder)
+                block_truth(b, self.geometry, visible_fraction(self._hk, poly, occluder))
                 for b, poly in zip(scene.blocks, block_polys, strict=True)
             ],
             glove_segments=segs,
@@ -171,29 +173,6 @@ class VideoRenderer:
         dim = cv2.resize(dim, ((x1 - x0) * k, (y1 - y0) * k), interpolation=cv2.INTER_LINEAR)
         roi = img[y0 * k : y1 * k, x0 * k : x1 * k]
         roi[:] = cv2.multiply(roi, cv2.merge([dim, dim, dim]), scale=1 / 255.0)
-
-    def _visibility(self, b, poly: np.ndarray, occluder: np.ndarray) -> dict:
-        h, w = occluder.shape
-        pix = _proj(self._hk, poly)
-        x0, y0 = np.floor(pix.min(0)).astype(int) - 1
-        x1, y1 = np.ceil(pix.max(0)).astype(int) + 2
-        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
-        vis = 0.0
-        if x1 > x0 and y1 > y0:
-            m = np.zeros((y1 - y0, x1 - x0), np.uint8)
-            cv2.fillPoly(m, [np.round((pix - [x0, y0]) * 16).astype(np.int32)], 255, shift=4)
-            tot = int(np.count_nonzero(m))
-            if tot:
-                hidden = int(np.count_nonzero(m & occluder[y0:y1, x0:x1]))
-                vis = 1.0 - hidden / tot
-        cell = self.geometry.cell_at(b.xy)
-        return {
-            "id": b.id,
-            "owner": str(b.owner),
-            "cell": str(cell) if cell else None,
-            "xy": b.xy,
-            "visible": vis,
-        }
 
 
 __all__ = ["VideoRenderer"]

@@ -190,6 +190,38 @@ def capsule_polygon(p0: np.ndarray, p1: np.ndarray, r: float, n: int = 10) -> np
     )
 
 
+def visible_fraction(h: np.ndarray, poly: np.ndarray, occluder: np.ndarray) -> float:
+    """Fraction (0..1) of the table polygon ``poly`` [m], projected by the homography ``h``
+    into the image, that the ``occluder`` mask (same size as the image, 255 = hidden) leaves
+    visible; 0 when the polygon falls outside the image."""
+    rows, cols = occluder.shape
+    pix = _proj(h, poly)
+    x0, y0 = np.floor(pix.min(0)).astype(int) - 1
+    x1, y1 = np.ceil(pix.max(0)).astype(int) + 2
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, cols), min(y1, rows)
+    if x1 <= x0 or y1 <= y0:
+        return 0.0
+    m = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    cv2.fillPoly(m, [np.round((pix - [x0, y0]) * 16).astype(np.int32)], 255, shift=4)
+    total = int(np.count_nonzero(m))
+    if not total:
+        return 0.0
+    return 1.0 - int(np.count_nonzero(m & occluder[y0:y1, x0:x1])) / total
+
+
+def block_truth(block, geometry: TableGeometry, visible: float) -> dict:
+    """A block's ground-truth record: id, owner, cell (None off the grid), position [m] and
+    visible fraction."""
+    cell = geometry.cell_at(block.xy)
+    return {
+        "id": block.id,
+        "owner": str(block.owner),
+        "cell": str(cell) if cell else None,
+        "xy": block.xy,
+        "visible": visible,
+    }
+
+
 def robot_arm(
     scene: Scene, geometry: TableGeometry
 ) -> tuple[np.ndarray | None, RobotCapsules, list[np.ndarray]]:
@@ -357,30 +389,10 @@ def render(
         _fill(img, hm, polys, tuple(int(v) for v in np.clip(gl, 0, 255)))
         _fill(occluder, hm, polys, 255)
     # Ground truth of the blocks (visibility measured in the image).
-    gt_blocks = []
-    for b, poly in zip(scene.blocks, block_polys, strict=True):
-        pix = _proj(hm, poly)
-        x0, y0 = np.floor(pix.min(0)).astype(int) - 1
-        x1, y1 = np.ceil(pix.max(0)).astype(int) + 2
-        x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w), min(y1, h)
-        vis = 0.0
-        if x1 > x0 and y1 > y0:
-            m = np.zeros((y1 - y0, x1 - x0), np.uint8)
-            cv2.fillPoly(m, [np.round((pix - [x0, y0]) * 16).astype(np.int32)], 255, shift=4)
-            tot = int(np.count_nonzero(m))
-            if tot:
-                hidden = int(np.count_nonzero(m & occluder[y0:y1, x0:x1]))
-                vis = 1.0 - hidden / tot
-        cell = geometry.cell_at(b.xy)
-        gt_blocks.append(
-            {
-                "id": b.id,
-                "owner": str(b.owner),
-                "cell": str(cell) if cell else None,
-                "xy": b.xy,
-                "visible": vis,
-            }
-        )
+    gt_blocks = [
+        block_truth(b, geometry, visible_fraction(hm, poly, occluder))
+        for b, poly in zip(scene.blocks, block_polys, strict=True)
+    ]
     # Down to the output resolution; lighting gradient, highlights, blur, noise.
     w, h = w0, h0
     f = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
