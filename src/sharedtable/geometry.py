@@ -241,6 +241,34 @@ def segment_distance_pre(
     return np.sqrt(dx * dx + dy * dy)
 
 
+def segment_distance_to_links(
+    p0: np.ndarray, d1: np.ndarray, a: np.ndarray, links: np.ndarray
+) -> np.ndarray:
+    """Distance [m] from each of ``m`` segments to the nearer of two others (an arm's links):
+    :func:`segment_distance_pre` of every pair, the least of the two per segment.
+
+    Args:
+        p0, d1: (2, m) starts and directions [m] of the segments, coordinate first.
+        a: (m,) their squared lengths [m^2].
+        links: (5, 2) the two links, per column: start x, y [m], direction x, y [m] and
+            squared length [m^2].
+
+    The ``2 m`` pairs are laid side by side in contiguous 1-D arrays, so the kernel runs once
+    on numpy's fast path (the same arithmetic per pair as any broadcast layout).
+    """
+    m = a.shape[0]
+    other = np.repeat(links, m, axis=1)  # (5, 2m): the first link m times, then the second
+    both = segment_distance_pre(
+        np.concatenate([p0, p0], 1),
+        np.concatenate([d1, d1], 1),
+        np.concatenate([a, a]),
+        other[:2],
+        other[2:4],
+        other[4],
+    )
+    return np.minimum(both[:m], both[m:])
+
+
 def _unit(x: np.ndarray) -> np.ndarray:
     """``x`` clamped to [0, 1] (``numpy.clip(x, 0, 1)`` for finite ``x``)."""
     return np.minimum(np.maximum(x, 0.0), 1.0)

@@ -8,7 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sharedtable.board import Cell, Owner
-from sharedtable.geometry import capsule_clearance, segment_distance, segment_distance_pre
+from sharedtable.geometry import (
+    capsule_clearance,
+    segment_distance,
+    segment_distance_pre,
+    segment_distance_to_links,
+)
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
@@ -109,6 +114,21 @@ def test_precomputed_kernel_broadcasts_like_segment_distance():
     fast = segment_distance_pre(first[0], first[1], a, first[2], first[3], e)
     assert fast.shape == (2500, 2, 3)
     assert np.array_equal(fast, segment_distance(p0, p1, q0, q1))
+
+
+def test_distance_to_links_is_the_broadcast_kernel_bit_for_bit():
+    """The flat layout (every pair side by side in 1-D arrays) gives the floats of the broadcast
+    one, then the nearer of the two links, as ``min`` over that axis does."""
+    rng = np.random.default_rng(5)
+    p0, p1 = rng.uniform(-1, 1, (2, 2, 700))  # 700 segments, coordinate first
+    q0, q1 = rng.uniform(-1, 1, (2, 2, 2))  # two links, coordinate first
+    d1, d2 = p1 - p0, q1 - q0
+    a, e = np.sum(d1 * d1, 0), np.sum(d2 * d2, 0)
+    broadcast = segment_distance_pre(
+        p0[:, None], d1[:, None], a, q0[..., None], d2[..., None], e[:, None]
+    )
+    links = np.concatenate([q0, d2, e[None]])  # (5, 2)
+    assert np.array_equal(segment_distance_to_links(p0, d1, a, links), broadcast.min(0))
 
 
 def test_scalar_fk_gives_the_vectorised_fk_floats(arms):

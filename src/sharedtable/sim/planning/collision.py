@@ -13,7 +13,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, arm_links, links_distance, segment_distance_pre
+from sharedtable.geometry import ArmGeometry, arm_links, links_distance, segment_distance_to_links
 from sharedtable.sim.planning.maps import Constraint
 
 # [m] bound on the difference between the scalar and the vectorised clearance (both exact to
@@ -95,12 +95,12 @@ class ArmObstacleChecker:
         return lim[:, 0] - 1e-12, lim[:, 1] + 1e-12
 
     @functools.cached_property
-    def _obs_np(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The obstacle's links for :func:`segment_distance_pre`: starts, directions (both
-        (2 xy, 2 links) [m]) and squared lengths (2,) [m^2]."""
+    def _obs_np(self) -> np.ndarray:
+        """The obstacle's two links for :func:`segment_distance_pre`, (5, 2 links): start x,
+        y [m], direction x, y [m] and squared length [m^2]."""
         pts = self.other.fk(self.q_other)  # (3, 2): base, elbow, hand
         d2 = pts[1:] - pts[:2]
-        return pts[:2].T.copy(), d2.T.copy(), np.sum(d2 * d2, -1)
+        return np.array([*pts[:2].T, *d2.T, np.sum(d2 * d2, -1)])
 
     def relaxed_for(self, q_start: np.ndarray) -> ArmObstacleChecker:
         """The documented start rule: if the start is closer than the margin, the margin shrinks
@@ -136,22 +136,24 @@ class ArmObstacleChecker:
         of :meth:`~sharedtable.geometry.ArmGeometry.fk`, so the same floats)."""
         q = np.asarray(q, dtype=float)
         flat = q.reshape(-1, 2)
+        k = len(flat)
         arm = self.arm
         a1 = arm.heading + flat[:, 0]
         a2 = a1 + flat[:, 1]
-        # Starts and directions (2 xy, k, 2 links, 1) [m] of the arm's links.
-        p0 = np.empty((2, len(flat), 2, 1))
-        d1 = np.empty((2, len(flat), 2, 1))
+        # Starts and directions (2 xy, 2 links, k) [m] of the arm's links, as (2, 2k).
+        p0 = np.empty((2, 2, k))
+        d1 = np.empty((2, 2, k))
         for c, (b, trig) in enumerate(zip(arm.base_xy, (np.cos, np.sin), strict=True)):
             elbow = b + arm.link1 * trig(a1)
             hand = elbow + arm.link2 * trig(a2)
-            p0[c, :, 0, 0] = b
-            p0[c, :, 1, 0] = elbow
-            d1[c, :, 0, 0] = elbow - b
-            d1[c, :, 1, 0] = hand - elbow
+            p0[c, 0] = b
+            p0[c, 1] = elbow
+            d1[c, 0] = elbow - b
+            d1[c, 1] = hand - elbow
+        p0, d1 = p0.reshape(2, 2 * k), d1.reshape(2, 2 * k)
         a = d1[0] * d1[0] + d1[1] * d1[1]
-        q0, d2, e = self._obs_np  # (2, 2 links), (2, 2 links), (2 links,)
-        dist = segment_distance_pre(p0, d1, a, q0, d2, e).reshape(-1, 4).min(1)
+        dist = segment_distance_to_links(p0, d1, a, self._obs_np)
+        dist = np.minimum(dist[:k], dist[k:])  # the nearer of the arm's two links
         return (dist - arm.radius - self.other.radius).reshape(q.shape[:-1])
 
     def clearance_at(self, q0: float, q1: float) -> float:

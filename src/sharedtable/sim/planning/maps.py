@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, segment_distance_pre
+from sharedtable.geometry import ArmGeometry, segment_distance_to_links
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.grid import ConfigGrid, config_grid, grid_links
 
@@ -64,8 +64,8 @@ class PoseDistances:
         pts = np.array(other.points(float(q_other[0]), float(q_other[1])))  # base, elbow, hand
         q0, d2 = pts[:2].T[..., None], (pts[1:] - pts[:2]).T[..., None]
         e = d2[0] * d2[0] + d2[1] * d2[1]
-        self._obstacle = (q0, d2, e)
-        self.link1 = segment_distance_pre(*self._links.link1, q0, d2, e).min(0)
+        self._obstacle = np.concatenate([q0, d2, e[None]])[..., 0]  # (5, 2 links)
+        self.link1 = segment_distance_to_links(*self._links.link1, self._obstacle)
         (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
         ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]
         t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
@@ -99,7 +99,7 @@ class PoseDistances:
         n = self.n
         idx = (rows[:, None] * n + np.arange(n)).ravel()
         part = tuple(v[..., idx] for v in self._links.link2)
-        self._link2[rows] = segment_distance_pre(*part, *self._obstacle).min(0).reshape(-1, n)
+        self._link2[rows] = segment_distance_to_links(*part, self._obstacle).reshape(-1, n)
         self._done[rows] = True
 
 
