@@ -15,7 +15,7 @@ from sharedtable.geometry import (
     segment_distance_to_links,
 )
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
-from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
+from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, obstacle_checker
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid, grid_links
 from sharedtable.sim.planning.maps import PoseDistances, grid_map
@@ -151,6 +151,20 @@ def test_checker_clearance_is_capsule_clearance(arms):
         q = np.stack([random_q(robot, rng) for _ in range(30)]).reshape(5, 6, 2)
         assert np.array_equal(chk.clearance(q), capsule_clearance(robot, q, human, qh))
         assert chk.clearance(q[0, 0]) == capsule_clearance(robot, q[0, 0], human, qh)
+
+
+def test_cached_obstacle_checker_is_one_per_key_and_behaves_as_a_new_one(arms):
+    g, robot, human = arms
+    rng = np.random.default_rng(21)
+    qh = random_q(human, rng)
+    first = obstacle_checker(robot, human, qh, 0.03)
+    assert obstacle_checker(robot, human, tuple(qh), 0.03) is first
+    assert obstacle_checker(robot, human, qh, 0.04) is not first
+    fresh = ArmObstacleChecker(robot, human, qh, 0.03)
+    assert first.key == fresh.key
+    q = np.stack([random_q(robot, rng) for _ in range(40)])
+    assert np.array_equal(first.valid_many(q), fresh.valid_many(q))
+    assert [first.slack(*p) for p in q.tolist()] == [fresh.slack(*p) for p in q.tolist()]
 
 
 def test_precomputed_kernel_rejects_degenerate_segments():

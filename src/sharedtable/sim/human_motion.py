@@ -24,7 +24,7 @@ from sharedtable.geometry import arm_clearance
 from sharedtable.registry import Registry
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.motion import ArmMotion, Coast, MotionPlanner, PhaseMachine
-from sharedtable.sim.planning.collision import ArmObstacleChecker
+from sharedtable.sim.planning.collision import obstacle_checker
 from sharedtable.sim.trajectory import Trajectory
 
 
@@ -119,9 +119,7 @@ class BackOffHuman:
         self.phases.coasted(hum, coast, clock_s, q)
 
     def _start_back_off(self, hum: ArmMotion, rob: ArmMotion, now: float) -> None:
-        checker = ArmObstacleChecker(hum.arm, rob.arm, np.array(rob.q), 0.0).relaxed_for(
-            np.array(hum.q)
-        )
+        checker = obstacle_checker(hum.arm, rob.arm, rob.q, 0.0).relaxed_for(np.array(hum.q))
         # A retreat ends where the robot may resume: rest poses not clear of the robot by the
         # resume distance are no use (the robot would stay stopped by a resting human).
         clear = self.config.resume_distance_m

@@ -23,7 +23,7 @@ from sharedtable.geometry import ArmGeometry, TableGeometry
 from sharedtable.policies.human import HumanTiming
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.goals import phase_goals, rest_goals
-from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
+from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, obstacle_checker
 from sharedtable.sim.trajectory import Trajectory
 
 
@@ -131,7 +131,7 @@ class MotionPlanner:
     def checker(self, ag: ArmMotion, other: ArmMotion):
         """The obstacle constraint of ``ag``'s next motion."""
         margin = self.config.planning_margin_for(ag.owner is Owner.ROBOT)
-        checker = ArmObstacleChecker(ag.arm, other.arm, np.array(other.q), margin)
+        checker = obstacle_checker(ag.arm, other.arm, other.q, margin)
         if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
             checker = AllOf([checker, self.keep_out(ag, other)])
         return checker.relaxed_for(np.array(ag.q))

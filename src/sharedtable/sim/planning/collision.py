@@ -14,6 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from sharedtable.geometry import ArmGeometry, arm_links, links_distance, segment_distance_to_links
+from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.maps import Constraint
 
 # [m] bound on the difference between the scalar and the vectorised clearance (both exact to
@@ -194,6 +195,21 @@ class ArmObstacleChecker:
     def segment_valid(self, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
         """True when the straight segment qa -> qb is valid; see :func:`segment_valid`."""
         return segment_valid(self, qa, qb, step)
+
+
+_CHECKERS: LruCache[ArmObstacleChecker] = LruCache("obstacle checkers", 256)
+
+
+def obstacle_checker(
+    arm: ArmGeometry, other: ArmGeometry, q_other: tuple[float, float], margin: float
+) -> ArmObstacleChecker:
+    """The :class:`ArmObstacleChecker` of ``arm`` against ``other`` at ``q_other`` [rad] by
+    ``margin`` [m], cached by that key: a checker is a pure function of it, and one pose is
+    asked about again and again (the robot re-plans every ``replan_wait_s`` while the human
+    dwells; the human backs off from a robot held by its monitor), so its prepared obstacle
+    and remembered clearances are reused."""
+    key = (arm, other, (float(q_other[0]), float(q_other[1])), float(margin))
+    return _CHECKERS.get(key, lambda: ArmObstacleChecker(arm, other, np.array(key[2]), margin))
 
 
 class AllOf:
