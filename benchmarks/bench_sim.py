@@ -358,6 +358,7 @@ def report_episodes(runs: dict[str, list[dict]]) -> None:
     )
     head = "".join(f"{n + ': sim':>14s}{'game':>8s}{'ratio':>7s}{'wall':>6s}" for n in names)
     print(f"{'condition':24s}{head}" + ("   speed-up" if len(names) > 1 else ""))
+    spread = {}  # this tree's episode/game ratio in each round, per condition
     for cond in first[names[0]]["episodes"]:
         cells = ""
         per_round = {}
@@ -367,13 +368,18 @@ def report_episodes(runs: dict[str, list[dict]]) -> None:
             wsim = [med([e[0] for e in r["episodes"][cond]]) for r in runs[n]]
             wgame = [med([e[1] for e in r["episodes"][cond]]) for r in runs[n]]
             per_round[n] = sim
-            ratio = med([a / b for a, b in zip(sim, game, strict=True)])
+            rounds = [a / b for a, b in zip(sim, game, strict=True)]
+            spread.setdefault(cond, rounds)
+            ratio = med(rounds)
             wall = med([a / b for a, b in zip(wsim, wgame, strict=True)])
             cells += f"{1e3 * med(sim):14.1f}{1e3 * med(game):8.2f}{ratio:7.1f}{wall:6.1f}"
         if len(names) > 1:
             pairs = zip(per_round[names[1]], per_round[names[0]], strict=True)
             cells += f"{med([a / b for a, b in pairs]):10.1f}x"
         print(f"{cond:24s}{cells}")
+    print(f"   {names[0]}: ratio in each round (the noise of the median above)")
+    for cond, rounds in spread.items():
+        print(f"   {cond:24s}" + " ".join(f"{r:6.1f}" for r in rounds))
     if len(names) > 1:
         a, b = (first[n]["episodes"] for n in names)
         same = all([e[2] for e in a[c]] == [e[2] for e in b[c]] for c in a)

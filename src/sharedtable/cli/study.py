@@ -279,7 +279,11 @@ def serve(
         ),
     ] = None,
 ) -> None:
-    """Run the study server (participant and experimenter pages, JSON API) on a database."""
+    """Run the study server (participant and experimenter pages, JSON API) on a database.
+
+    With the environment variable SHAREDTABLE_EXPERIMENTER_PASSWORD set, the experimenter's
+    pages and the JSON API ask for HTTP Basic credentials: user 'experimenter' and that
+    password (participant pages stay open)."""
     if not 0 < port < 65536:
         raise fail(f"--port must be in 1..65535, got {port}")
     if max_play is not None and max_play < 1:
@@ -296,15 +300,31 @@ def serve(
         except OSError as exc:
             raise fail(f"cannot listen on {host}:{port}: {exc.strerror}") from exc
 
+    import os
+
     from sharedtable.server.app import create_app
+    from sharedtable.server.auth import PASSWORD_ENV, USER
     from sharedtable.server.play_hub import PlayLimits
 
+    password = os.environ.get(PASSWORD_ENV)
+    if password is not None and not password:
+        raise fail(f"{PASSWORD_ENV} is set but empty; unset it or give a password")
     try:
         limits = PlayLimits() if max_play is None else PlayLimits(max_sessions=max_play)
-        application = create_app(db, play=limits)
+        application = create_app(db, play=limits, experimenter_password=password)
     except OperationalError as exc:
         raise fail(f"cannot open {db}: {str(exc.orig).strip().splitlines()[0]}") from exc
     typer.echo(f"study server on http://{host}:{port}/experimenter (database {db})", err=True)
+    if password is None:
+        typer.echo(
+            f"experimenter pages and API: open to anyone who can reach {host}:{port} "
+            f"(set {PASSWORD_ENV} to ask for user '{USER}' and that password)",
+            err=True,
+        )
+    else:
+        typer.echo(
+            f"experimenter pages and API: user '{USER}', password from {PASSWORD_ENV}", err=True
+        )
     uvicorn.run(application, host=host, port=port, log_level="warning")
 
 

@@ -70,6 +70,7 @@ def create_app(
     migrate: bool = True,
     play: PlayLimits | None = None,
     play_seeds: Callable[[], int] | None = None,
+    experimenter_password: str | None = None,
 ) -> FastAPI:
     """The study server for database ``db`` (a URL, a path, or an engine).
 
@@ -78,11 +79,19 @@ def create_app(
         migrate: Bring the schema to the newest migration first.
         play: How in-browser trials run (defaults: :class:`PlayLimits`).
         play_seeds: Draws each in-browser attempt's seed (default: at random; tests pass one).
+        experimenter_password: If given, the experimenter's pages and the JSON API ask for HTTP
+            Basic credentials (user ``experimenter``; :mod:`~sharedtable.server.auth`).
 
     Raises:
         SharedTableError: For a bad database URL.
     """
+    from fastapi import Depends
+
     from sharedtable.server import api, experimenter, participant, play_routes
+    from sharedtable.server.auth import experimenter_guard
+
+    if experimenter_password is not None and not experimenter_password:
+        raise SharedTableError("the experimenter's password is empty")
 
     engine = db if isinstance(db, Engine) else make_engine(db)
     if migrate:
@@ -123,8 +132,9 @@ def create_app(
     def _home() -> RedirectResponse:
         return RedirectResponse("/experimenter", status_code=303)
 
-    app.include_router(api.router)
-    app.include_router(experimenter.router)
+    guard = [Depends(experimenter_guard(experimenter_password))]
+    app.include_router(api.router, dependencies=guard)
+    app.include_router(experimenter.router, dependencies=guard)
     app.include_router(participant.router)
     app.include_router(play_routes.router)
     return app
