@@ -97,7 +97,7 @@ class ArmObstacleChecker:
 
     @functools.cached_property
     def _obs_np(self) -> np.ndarray:
-        """The obstacle's two links for :func:`segment_distance_pre`, (5, 2 links): start x,
+        """The obstacle's two links for :func:`segment_distance_to_links`, (5, 2 links): start x,
         y [m], direction x, y [m] and squared length [m^2]."""
         pts = self.other.fk(self.q_other)  # (3, 2): base, elbow, hand
         d2 = pts[1:] - pts[:2]
