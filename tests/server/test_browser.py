@@ -22,6 +22,8 @@ from pathlib import Path
 import httpx
 from server_helpers import ANSWERS, MEASURES
 
+from sharedtable.server.participant import WAIT_REFRESH_S
+
 PHONE = {"width": 390, "height": 844}
 TABLET = {"width": 820, "height": 1180}
 BLIND = ("task-oriented", "supportive", "easy", "scenario")
@@ -108,6 +110,19 @@ def _answer_with_keyboard(page, answers: dict[str, int]) -> None:
     page.keyboard.press("Enter")
 
 
+def _check_now(page) -> bool:
+    """Press the wait page's "Check now"; False if the page's own reload (every
+    ``WAIT_REFRESH_S``) has already left the wait page, which a loaded machine can make take
+    longer than recording the trial."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        page.get_by_role("button", name="Check now").click(timeout=2 * 1000 * WAIT_REFRESH_S)
+    except PlaywrightTimeout:
+        return False
+    return True
+
+
 def _no_sideways_scroll(page) -> None:
     width = page.evaluate("document.documentElement.scrollWidth")
     assert width <= page.viewport_size["width"], width
@@ -132,10 +147,11 @@ def test_a_study_day_of_two_participants(browser, server, shots, tmp_path, capsy
         _blind(page)
     phone.screenshot(path=shots / "participant-wait.png", full_page=True)
 
+    pressed = 0  # "Check now" presses that found the button (the page also reloads itself)
     for k in range(4):
         for person, (page, (_, url)) in enumerate(zip((phone, tablet), people, strict=True)):
             _record_trial(staff, url, k)
-            page.get_by_role("button", name="Check now").click()
+            pressed += _check_now(page)
             page.wait_for_selector(f"text=Questions about trial {k + 1} of 4")
             _blind(page)
             assert page.get_by_role("group").count() == 10
@@ -153,6 +169,7 @@ def test_a_study_day_of_two_participants(browser, server, shots, tmp_path, capsy
             answers = _answers_for(person, k)
             (_answer_with_mouse if person == 0 else _answer_with_keyboard)(page, answers)
             page.wait_for_selector("text=Trial" if k < 3 else "text=Thank you")
+    assert pressed >= 1  # the button itself works (the page's own reload may beat it)
     for page in (phone, tablet):
         assert "Thank you" in page.inner_text("h1")
         _blind(page)
