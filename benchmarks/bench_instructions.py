@@ -42,10 +42,10 @@ for lay, robot in [("easy", "task-oriented"), ("easy", "supportive")]:
         simulate_episode(load_layout(lay), robot, "closest", "exact", seed)
 hard = load_layout("hard")
 if part == "episodes":
-    if measured:
-        for seed in range(7):
-            simulate_episode(hard, "task-oriented", "closest", "exact", seed)
-    print(7)
+    seeds = range(7)
+    for seed in seeds if measured else ():
+        simulate_episode(hard, "task-oriented", "closest", "exact", seed)
+    print(len(seeds))
 else:
     solved, plan = [], ex.ExactGridPlanner._plan
 

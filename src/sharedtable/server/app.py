@@ -132,7 +132,11 @@ def create_app(
     def _home() -> RedirectResponse:
         return RedirectResponse("/experimenter", status_code=303)
 
-    guard = [Depends(experimenter_guard(experimenter_password))]
+    guard = (
+        []
+        if experimenter_password is None
+        else [Depends(experimenter_guard(experimenter_password))]
+    )
     app.include_router(api.router, dependencies=guard)
     app.include_router(experimenter.router, dependencies=guard)
     app.include_router(participant.router)

@@ -22,15 +22,9 @@ PASSWORD_ENV = "SHAREDTABLE_EXPERIMENTER_PASSWORD"
 _BASIC = HTTPBasic(realm="sharedtable experimenter", auto_error=False)
 
 
-def experimenter_guard(password: str | None) -> Callable[..., None]:
+def experimenter_guard(password: str) -> Callable[..., None]:
     """A FastAPI dependency that lets a request through only with the experimenter's
-    credentials (every request, if ``password`` is None)."""
-    if password is None:
-
-        def open_to_all() -> None:
-            return None
-
-        return open_to_all
+    credentials."""
     expected_user, expected_password = USER.encode(), password.encode()
 
     def require_experimenter(
