@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sharedtable import kernels
 from sharedtable.board import Cell, Location, Owner, Slot
 
 TWO_PI = 2.0 * math.pi
@@ -43,6 +44,12 @@ class ArmGeometry:
         """[m] the farthest hand distance from the base allowed by the q2 limits."""
         q2 = self.q2_limits[0]
         return float(math.hypot(self.link1 + self.link2 * math.cos(q2), self.link2 * math.sin(q2)))
+
+    @property
+    def kernel_args(self) -> tuple[float, float, float, float, float]:
+        """The arm as :mod:`sharedtable.kernels` takes it: base x, y [m], heading [rad], link
+        lengths [m]."""
+        return (self.base_xy[0], self.base_xy[1], self.heading, self.link1, self.link2)
 
     @property
     def limits(self) -> np.ndarray:
@@ -78,21 +85,6 @@ class ArmGeometry:
         a2 = a1 + q2
         hand = (ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2))
         return ((bx, by), (ex, ey), hand)
-
-    def links(self, q1: float, q2: float) -> Links:
-        """The arm's two links at one configuration [rad], as :func:`arm_links` of
-        :meth:`points` gives them (the same operations, without the intermediate points; the
-        hot path of the scalar clearances)."""
-        bx, by = self.base_xy
-        a1 = self.heading + q1
-        ex, ey = bx + self.link1 * math.cos(a1), by + self.link1 * math.sin(a1)
-        a2 = a1 + q2
-        hx, hy = ex + self.link2 * math.cos(a2), ey + self.link2 * math.sin(a2)
-        d1x, d1y, d2x, d2y = ex - bx, ey - by, hx - ex, hy - ey
-        return (
-            (bx, by, d1x, d1y, d1x * d1x + d1y * d1y),
-            (ex, ey, d2x, d2y, d2x * d2x + d2y * d2y),
-        )
 
     def hand(self, q: np.ndarray) -> np.ndarray:
         """Hand position (..., 2) [m]."""
@@ -254,8 +246,14 @@ def segment_distance_to_links(
             squared length [m^2].
 
     The ``2 m`` pairs are laid side by side in contiguous 1-D arrays, so the kernel runs once
-    on numpy's fast path (the same arithmetic per pair as any broadcast layout).
+    on numpy's fast path (the same arithmetic per pair as any broadcast layout). With the
+    kernels compiled, :func:`sharedtable.kernels.distances_to_links` computes the same floats
+    in one pass.
     """
+    if kernels.compiled():
+        out = np.empty(a.shape[0])
+        kernels.distances_to_links(p0, d1, a, links, out)
+        return out
     m = a.shape[0]
     other = np.repeat(links, m, axis=1)  # (5, 2m): the first link m times, then the second
     both = segment_distance_pre(
@@ -280,61 +278,27 @@ Links = tuple[Link, ...]
 
 def segment_distance_xy(p0, p1, q0, q1) -> float:
     """Distance [m] between two segments given as plain ``(x, y)`` pairs: the scalar twin of
-    :func:`segment_distance` (Ericson 5.1.9), for one query on the hot path."""
+    :func:`segment_distance` (Ericson 5.1.9, :func:`sharedtable.kernels.segment_distance`),
+    for one query on the hot path."""
     d1x, d1y = p1[0] - p0[0], p1[1] - p0[1]
     d2x, d2y = q1[0] - q0[0], q1[1] - q0[1]
     a = d1x * d1x + d1y * d1y
     e = d2x * d2x + d2y * d2y
-    return _segment_distance((p0[0], p0[1], d1x, d1y, a), (q0[0], q0[1], d2x, d2y, e))
-
-
-def _segment_distance(p: Link, q: Link) -> float:
-    """:func:`segment_distance_xy` of ``p + s d1`` and ``q + t d2``, each given as a
-    :data:`Link` ``(x, y, dx, dy, dx^2 + dy^2)`` (plain floats; shared by the callers that
-    reuse them)."""
-    px, py, d1x, d1y, a = p
-    qx, qy, d2x, d2y, e = q
-    rx, ry = px - qx, py - qy
-    f = d2x * rx + d2y * ry
-    eps = 1e-15
-    if a <= eps and e <= eps:
-        return math.hypot(rx, ry)
-    if a <= eps:
-        s, t = 0.0, min(1.0, max(0.0, f / e))
-    else:
-        c = d1x * rx + d1y * ry
-        if e <= eps:
-            t, s = 0.0, min(1.0, max(0.0, -c / a))
-        else:
-            # Clamps to [0, 1] written out: ``min(1.0, max(0.0, x))`` (NaN and -0.0 to 0.0
-            # alike) without two builtin calls each, on the hot path.
-            b = d1x * d2x + d1y * d2y
-            denom = a * e - b * b
-            s = (b * f - c * e) / denom if denom > eps else 0.0
-            s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
-            t = (b * s + f) / e
-            if t < 0.0:
-                t, s = 0.0, -c / a
-                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
-            elif t > 1.0:
-                t, s = 1.0, (b - c) / a
-                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
-    dx = px + d1x * s - qx - d2x * t
-    dy = py + d1y * s - qy - d2y * t
-    return math.hypot(dx, dy)
+    return kernels.segment_distance(p0[0], p0[1], d1x, d1y, a, q0[0], q0[1], d2x, d2y, e)
 
 
 def arm_clearance(arm_a: ArmGeometry, qa, arm_b: ArmGeometry, qb) -> float:
     """Capsule clearance [m] between two arms at one configuration each: the scalar twin of
-    :func:`capsule_clearance` (plain Python floats, no numpy overhead)."""
-    la, lb = arm_a.links(qa[0], qa[1]), arm_b.links(qb[0], qb[1])
-    return links_distance(la, lb) - arm_a.radius - arm_b.radius  # = points_clearance
+    :func:`capsule_clearance` (:func:`sharedtable.kernels.arm_distance`, the floats of
+    :func:`links_distance` of the arms' :meth:`~ArmGeometry.links`)."""
+    d = kernels.arm_distance(*arm_a.kernel_args, qa[0], qa[1], *arm_b.kernel_args, qb[0], qb[1])
+    return d - arm_a.radius - arm_b.radius  # = points_clearance
 
 
 def points_clearance(pa, pb, radius_a: float, radius_b: float) -> float:
     """Capsule clearance [m] between two arms given by their (base, elbow, hand) points
     (:meth:`ArmGeometry.points`) and link radii [m]: :func:`arm_clearance` for a caller that
-    reuses an arm's points."""
+    has an arm's points."""
     return links_distance(arm_links(pa), arm_links(pb)) - radius_a - radius_b
 
 
@@ -349,19 +313,9 @@ def arm_links(points) -> Links:
 
 def links_distance(la: Links, lb: Links) -> float:
     """Distance [m] between two arms' links (:func:`arm_links`): the least
-    :func:`segment_distance_xy` over the four link pairs, the same floats."""
+    :func:`segment_distance_xy` over the four link pairs (the first least kept)."""
     (a0, a1), (b0, b1) = la, lb
-    d = _segment_distance(a0, b0)  # the least kept first, as ``min`` does, without its call
-    x = _segment_distance(a0, b1)
-    if x < d:
-        d = x
-    x = _segment_distance(a1, b0)
-    if x < d:
-        d = x
-    x = _segment_distance(a1, b1)
-    if x < d:
-        d = x
-    return d
+    return min(kernels.segment_distance(*p, *q) for p in (a0, a1) for q in (b0, b1))
 
 
 def capsule_clearance(

@@ -7,7 +7,6 @@ from hypothesis import strategies as st
 from sharedtable.board import Cell, Owner, Slot
 from sharedtable.geometry import (
     arm_clearance,
-    arm_links,
     capsule_clearance,
     points_clearance,
     segment_distance,
@@ -126,60 +125,3 @@ def test_an_arm_is_one_instance_per_geometry_and_owner(layouts):
 
     for owner in Owner:
         assert layouts["hard"].geometry.arm(owner) is load_layout("hard").geometry.arm(owner)
-
-
-def _segment_distance_with_builtins(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e):
-    """The scalar closest-points distance as first written, clamping with min and max."""
-    rx, ry = px - qx, py - qy
-    f = d2x * rx + d2y * ry
-    eps = 1e-15
-    if a <= eps and e <= eps:
-        return math.hypot(rx, ry)
-    if a <= eps:
-        s, t = 0.0, min(1.0, max(0.0, f / e))
-    else:
-        c = d1x * rx + d1y * ry
-        if e <= eps:
-            t, s = 0.0, min(1.0, max(0.0, -c / a))
-        else:
-            b = d1x * d2x + d1y * d2y
-            denom = a * e - b * b
-            s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > eps else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                t, s = 0.0, min(1.0, max(0.0, -c / a))
-            elif t > 1.0:
-                t, s = 1.0, min(1.0, max(0.0, (b - c) / a))
-    dx = px + d1x * s - qx - d2x * t
-    dy = py + d1y * s - qy - d2y * t
-    return math.hypot(dx, dy)
-
-
-@settings(max_examples=500)
-@given(
-    st.lists(st.floats(-1.0, 1.0), min_size=8, max_size=8),
-    st.sampled_from(["none", "parallel", "first point", "second point"]),
-)
-def test_written_out_clamps_give_the_builtin_clamps_floats(v, degenerate):
-    from sharedtable.geometry import _segment_distance
-
-    px, py, d1x, d1y, qx, qy, d2x, d2y = v
-    if degenerate == "parallel":
-        d2x, d2y = 2.0 * d1x, 2.0 * d1y
-    elif degenerate == "first point":
-        d1x = d1y = 0.0
-    elif degenerate == "second point":
-        d2x = d2y = 0.0
-    args = (px, py, d1x, d1y, d1x * d1x + d1y * d1y, qx, qy, d2x, d2y, d2x * d2x + d2y * d2y)
-    assert _segment_distance(args[:5], args[5:]) == _segment_distance_with_builtins(*args)
-
-
-def test_links_at_a_configuration_are_arm_links_of_its_points(layouts):
-    g = layouts["hard"].geometry
-    rng = np.random.default_rng(20)
-    for owner in Owner:
-        arm = g.arm(owner)
-        lim = arm.limits
-        for _ in range(500):
-            q1, q2 = (float(v) for v in lim[:, 0] + rng.random(2) * (lim[:, 1] - lim[:, 0]))
-            assert arm.links(q1, q2) == arm_links(arm.points(q1, q2))

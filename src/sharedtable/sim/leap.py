@@ -22,8 +22,8 @@ in the run, or measured by the control step just executed) the next ``k`` steps'
 within ``k`` times the two arms' reaches of it. They are skipped while that keeps them strictly
 inside the quiet interval and no lower than the smallest clearance seen so far (so the
 monitor's minimum is unchanged), with :data:`SLACK_M` to spare for round-off; otherwise the
-step's clearance is computed exactly (:func:`~sharedtable.geometry.points_clearance`, a
-still arm's links prepared once).
+step's clearance is computed exactly (:func:`~sharedtable.geometry.arm_clearance`'s floats,
+by :func:`sharedtable.kernels.arm_distance`).
 """
 
 from __future__ import annotations
@@ -31,7 +31,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sharedtable.geometry import ArmGeometry, links_distance
+from sharedtable import kernels
+from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.motion import ArmMotion, Coast
 from sharedtable.sim.trajectory import Trajectory
 
@@ -120,8 +121,8 @@ def ordinary_steps(
     if htraj:
         reach += step_reach(harm, htraj, hclock, dt)
         dev_h = _moved(harm, hum.q, htraj.at(hclock))
-    rlinks = rarm.links(*rob.q)  # the robot as the next step's clearance sees it
-    hlinks = harm.links(*hum.q)
+    rargs, hargs = rarm.kernel_args, harm.kernel_args
+    rq, hq = rob.q, hum.q  # where the next step's clearance sees the arms
     known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
     spare = SLACK_M
     if last is not None:  # measured before the arms' last motions
@@ -141,10 +142,11 @@ def ordinary_steps(
         # Skipped: certainly quiet, and no lower than the smallest clearance so far.
         if not (known - bound > floor and known + bound < hi):
             if rtraj and steps:
-                rlinks = rarm.links(*rtraj.at(rclock))
+                rq = rtraj.at(rclock)
             if htraj:
-                hlinks = harm.links(*htraj.at(hnext))
-            c = links_distance(rlinks, hlinks) - ra - ha  # = points_clearance
+                hq = htraj.at(hnext)
+            d = kernels.arm_distance(*rargs, rq[0], rq[1], *hargs, hq[0], hq[1])
+            c = d - ra - ha  # = arm_clearance
             if not lo < c < hi:
                 break
             known, ahead = c, 0

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sharedtable import kernels
 from sharedtable.actions import Action
 from sharedtable.board import BoardState, Owner
 from sharedtable.conflicts import ConflictModel
@@ -104,6 +105,7 @@ class World:
         self.rest = {o: tuple(map(float, self.geometry.rest_configuration(o))) for o in Owner}
         self.log_steps = log_steps
         self.fast_forward = fast_forward
+        kernels.load()  # the compiled clearances, if the ``fast`` extra is installed
         self.reset()
 
     # ------------------------------------------------------------------ engine

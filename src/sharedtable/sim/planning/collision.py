@@ -13,7 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from sharedtable.geometry import ArmGeometry, arm_links, links_distance, segment_distance_to_links
+from sharedtable import kernels
+from sharedtable.geometry import ArmGeometry, arm_links, segment_distance_to_links
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.maps import Constraint
 
@@ -29,6 +30,8 @@ class StateChecker(Protocol):
 
     arm: ArmGeometry
     margin: float  # [m] required clearance
+    kernel_obstacles: tuple  # the constraints as :mod:`sharedtable.kernels` takes them
+    kernel_limits: tuple[float, float, float, float]  # [rad] the arm's joint limits
 
     def key(self) -> tuple:
         """Hashable identity of the constraint (the planners' cache key)."""
@@ -71,7 +74,10 @@ class ArmObstacleChecker:
         # ``other.fk``, whose cosines are the C library's: tested).
         pts = other.points(float(self.q_other[0]), float(self.q_other[1]))
         self._obs_links = arm_links(pts)  # the obstacle's links, plain floats
+        self._obs_flat = (*self._obs_links[0], *self._obs_links[1])
+        self._arm_args = arm.kernel_args
         self._rr = arm.radius + other.radius
+        kernels.load()
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
         self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
@@ -94,6 +100,16 @@ class ArmObstacleChecker:
         with: the joint limits widened by 1e-12 rad."""
         lim = self.arm.limits
         return lim[:, 0] - 1e-12, lim[:, 1] + 1e-12
+
+    @functools.cached_property
+    def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:
+        """The constraint as :func:`sharedtable.kernels.obstacles_slack` takes it."""
+        return (kernels.obstacle_row(self._obs_links, self._rr, self.margin),)
+
+    @property
+    def kernel_limits(self) -> tuple[float, float, float, float]:
+        """The joint limits [rad] as the kernels take them: q1 low, high, q2 low, high."""
+        return self._lim
 
     @functools.cached_property
     def _obs_np(self) -> np.ndarray:
@@ -163,7 +179,7 @@ class ArmObstacleChecker:
         known = self._clearances.get((q0, q1))
         if known is not None:
             return known
-        c = links_distance(self.arm.links(q0, q1), self._obs_links) - self._rr
+        c = kernels.arm_to_links_distance(*self._arm_args, q0, q1, *self._obs_flat) - self._rr
         if len(self._clearances) < self._CLEARANCES_KEPT:
             self._clearances[(q0, q1)] = c
         return c
@@ -229,6 +245,15 @@ class AllOf:
         """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
         return tuple(k for c in self.checkers for k in c.key)
 
+    @functools.cached_property
+    def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:
+        """Every member's constraint, in order, for :func:`sharedtable.kernels.obstacles_slack`."""
+        return tuple(row for c in self.checkers for row in c.kernel_obstacles)
+
+    @property
+    def kernel_limits(self) -> tuple[float, float, float, float]:
+        return self.checkers[0].kernel_limits
+
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
         return AllOf([c.relaxed_for(q_start) for c in self.checkers])
 
@@ -274,34 +299,22 @@ class AllOf:
 def segment_valid(
     checker, qa: np.ndarray, qb: np.ndarray, step: float, start_slack: float | None = None
 ) -> bool:
-    """Is the straight joint segment qa -> qb valid? Exact, by safe stepping.
-
-    No point of the arm moves farther than ``(l1 + l2) |dq1| + l2 |dq2|`` for a joint change
-    ``dq``, so from a configuration with slack ``s`` (clearance beyond the margin) the next
-    ``s / L`` of the segment is certainly valid. Steps are at least ``step`` [rad] (max-norm),
-    which is then the resolution, as for dense checking, where the slack is nearly zero.
+    """Is the straight joint segment qa -> qb valid? Exact, by safe stepping
+    (:func:`sharedtable.kernels.segment_valid`: from a configuration with slack ``s``, the
+    next ``s / L`` of the segment is certainly valid; steps of at least ``step`` [rad]).
     ``start_slack``: ``checker.slack`` at ``qa``, if the caller has it (segments from one
-    start).
-    """
-    a, b = (float(qa[0]), float(qa[1])), (float(qb[0]), float(qb[1]))
-    d0, d1 = b[0] - a[0], b[1] - a[1]
-    arm = checker.arm
-    lip = (arm.link1 + arm.link2) * abs(d0) + arm.link2 * abs(d1)  # [m] per unit of t
-    span = max(abs(d0), abs(d1))
-    if span == 0.0:
-        return checker.slack(*a) >= 0.0
-    t_min = step / span
-    t = 0.0
-    sl = checker.slack(*a) if start_slack is None else start_slack
-    while True:
-        if sl < 0.0:
-            return False
-        if t >= 1.0:
-            return True
-        dt = sl / lip if lip > 0 else 1.0
-        t += dt if dt > t_min else t_min  # t + max(t_min, dt), capped at 1 below
-        t = t if t < 1.0 else 1.0
-        sl = checker.slack(a[0] + t * d0, a[1] + t * d1)
+    start)."""
+    return kernels.segment_valid(
+        checker.arm.kernel_args,
+        checker.kernel_limits,
+        checker.kernel_obstacles,
+        float(qa[0]),
+        float(qa[1]),
+        float(qb[0]),
+        float(qb[1]),
+        step,
+        math.nan if start_slack is None else start_slack,
+    )
 
 
 def densify(path: np.ndarray, step: float) -> np.ndarray:

@@ -1,0 +1,249 @@
+"""Scalar kernels of the simulator's hot paths: segment and arm distances, and safe stepping.
+
+Each kernel is written once, in plain Python on floats and :mod:`math`, and runs interpreted
+until :func:`load` compiles it with numba (the ``fast`` extra). Compiled and interpreted give
+the same floats: the operations are IEEE-754 ones in the same order, numba does not reorder or
+fuse them without fast-math, and the sines, cosines and square roots are the C library's in
+both (tested on random inputs, ``tests/core/test_kernels.py``). So a result never depends on
+whether the extra is installed; only the speed does.
+
+The simulator calls :func:`load` when it builds a world or a collision checker (importing
+numba takes about 0.5 s, so importing this module does not); ``SHAREDTABLE_JIT=0`` keeps the
+kernels interpreted. Callers reach the kernels through this module's attributes
+(``kernels.arm_distance(...)``), which :func:`load` rebinds to the compiled functions.
+
+Units: positions and lengths [m], squared lengths [m^2], angles [rad]. An *arm* is passed as
+its five floats ``bx, by, heading, l1, l2`` (:attr:`~sharedtable.geometry.ArmGeometry.kernel_args`);
+a *link* as ``x, y, dx, dy, dx^2 + dy^2`` (start, direction, squared length).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+_EPS = 1e-15  # [m^2] squared length below which a segment counts as a point
+_LOADED = {"done": False, "compiled": False}
+
+
+def segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
+    """Distance [m] between the segments ``p + s d1`` and ``q + t d2`` (s, t in [0, 1]),
+    given with their squared lengths ``a``, ``e``: the closest-points algorithm of Ericson,
+    *Real-Time Collision Detection*, 5.1.9 (exact in 2D, crossing segments at distance 0)."""
+    rx = px - qx
+    ry = py - qy
+    f = d2x * rx + d2y * ry
+    if a <= _EPS and e <= _EPS:
+        return math.sqrt(rx * rx + ry * ry)
+    if a <= _EPS:
+        s = 0.0
+        t = f / e
+        t = t if 0.0 < t <= 1.0 else (1.0 if t > 1.0 else 0.0)
+    else:
+        c = d1x * rx + d1y * ry
+        if e <= _EPS:
+            t = 0.0
+            s = -c / a
+            s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
+        else:
+            # Clamps to [0, 1] written out (NaN and -0.0 go to 0.0, as min(1, max(0, x))).
+            b = d1x * d2x + d1y * d2y
+            denom = a * e - b * b
+            s = (b * f - c * e) / denom if denom > _EPS else 0.0
+            s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
+            t = (b * s + f) / e
+            if t < 0.0:
+                t = 0.0
+                s = -c / a
+                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
+            elif t > 1.0:
+                t = 1.0
+                s = (b - c) / a
+                s = s if 0.0 < s <= 1.0 else (1.0 if s > 1.0 else 0.0)
+    dx = px + d1x * s - qx - d2x * t
+    dy = py + d1y * s - qy - d2y * t
+    return math.sqrt(dx * dx + dy * dy)
+
+
+def arm_to_links_distance(bx, by, h, l1, l2, q1, q2, ox, oy, odx, ody, oa, px, py, pdx, pdy, pa):
+    """Centre-line distance [m] from an arm at ``(q1, q2)`` to two links ``o`` and ``p``: the
+    least :func:`segment_distance` over the four link pairs (the arm's first link against
+    ``o``, then ``p``, then its second link; the first least kept)."""
+    a1 = h + q1
+    ex = bx + l1 * math.cos(a1)
+    ey = by + l1 * math.sin(a1)
+    a2 = a1 + q2
+    hx = ex + l2 * math.cos(a2)
+    hy = ey + l2 * math.sin(a2)
+    u1x = ex - bx
+    u1y = ey - by
+    u2x = hx - ex
+    u2y = hy - ey
+    ua = u1x * u1x + u1y * u1y
+    ub = u2x * u2x + u2y * u2y
+    d = segment_distance(bx, by, u1x, u1y, ua, ox, oy, odx, ody, oa)
+    x = segment_distance(bx, by, u1x, u1y, ua, px, py, pdx, pdy, pa)
+    if x < d:
+        d = x
+    x = segment_distance(ex, ey, u2x, u2y, ub, ox, oy, odx, ody, oa)
+    if x < d:
+        d = x
+    x = segment_distance(ex, ey, u2x, u2y, ub, px, py, pdx, pdy, pa)
+    if x < d:
+        d = x
+    return d
+
+
+def arm_distance(bx, by, h, l1, l2, q1, q2, cx, cy, k, m1, m2, r1, r2) -> float:
+    """Centre-line distance [m] between two arms: ``(bx, by, h, l1, l2)`` at ``(q1, q2)`` and
+    ``(cx, cy, k, m1, m2)`` at ``(r1, r2)`` (the second arm's links by the same forward
+    kinematics, :func:`arm_to_links_distance` of them)."""
+    b1 = k + r1
+    fx = cx + m1 * math.cos(b1)
+    fy = cy + m1 * math.sin(b1)
+    b2 = b1 + r2
+    gx = fx + m2 * math.cos(b2)
+    gy = fy + m2 * math.sin(b2)
+    v1x = fx - cx
+    v1y = fy - cy
+    v2x = gx - fx
+    v2y = gy - fy
+    va = v1x * v1x + v1y * v1y
+    vb = v2x * v2x + v2y * v2y
+    return arm_to_links_distance(
+        bx, by, h, l1, l2, q1, q2, cx, cy, v1x, v1y, va, fx, fy, v2x, v2y, vb
+    )
+
+
+def obstacles_slack(arm, limits, obstacles, q1, q2) -> float:
+    """The least slack [m] of an arm at ``(q1, q2)`` over frozen obstacles: clearance minus
+    margin, ``-inf`` outside the joint limits.
+
+    Args:
+        arm: the arm's five floats (tuple).
+        limits: ``(q1_lo, q1_hi, q2_lo, q2_hi)`` [rad] (tuple).
+        obstacles: per obstacle a tuple of 12 floats: its two links (10 floats), the sum of
+            the two arms' capsule radii and the margin [m] (a tuple of tuples, which indexes
+            fast interpreted and compiled alike).
+    """
+    if not (limits[0] <= q1 <= limits[1] and limits[2] <= q2 <= limits[3]):
+        return -math.inf
+    bx, by, h, l1, l2 = arm
+    least = math.inf
+    for i in range(len(obstacles)):
+        o = obstacles[i]
+        c = arm_to_links_distance(
+            bx, by, h, l1, l2, q1, q2, o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9]
+        )
+        s = c - o[10] - o[11]
+        if i == 0 or s < least:
+            least = s
+    return least
+
+
+def segment_valid(arm, limits, obstacles, a1, a2, b1, b2, step, start_slack) -> bool:
+    """Is the straight joint segment ``a -> b`` [rad] valid against ``obstacles``
+    (:func:`obstacles_slack` >= 0 all along)? Exact, by safe stepping.
+
+    No point of the arm moves farther than ``(l1 + l2) |dq1| + l2 |dq2|`` for a joint change
+    ``dq``, so from a configuration with slack ``s`` the next ``s / L`` of the segment is
+    certainly valid; steps are at least ``step`` [rad] (max-norm), the resolution where the
+    slack is nearly zero. ``start_slack``: the slack at ``a`` (NaN: computed here).
+    """
+    d0 = b1 - a1
+    d1 = b2 - a2
+    lip = (arm[3] + arm[4]) * abs(d0) + arm[4] * abs(d1)  # [m] per unit of t
+    span = max(abs(d0), abs(d1))
+    sl = start_slack
+    if span == 0.0 or sl != sl:  # NaN: not given
+        sl = obstacles_slack(arm, limits, obstacles, a1, a2)
+    if span == 0.0:
+        return sl >= 0.0
+    t_min = step / span
+    t = 0.0
+    while True:
+        if sl < 0.0:
+            return False
+        if t >= 1.0:
+            return True
+        dt = sl / lip if lip > 0 else 1.0
+        t += dt if dt > t_min else t_min  # t + max(t_min, dt), capped at 1 below
+        t = t if t < 1.0 else 1.0
+        sl = obstacles_slack(arm, limits, obstacles, a1 + t * d0, a2 + t * d1)
+
+
+def _unit(x):
+    """``x`` clamped to [0, 1] as ``numpy.minimum(numpy.maximum(x, 0), 1)`` clamps a finite
+    ``x`` (a zero's sign aside, which cannot reach a distance)."""
+    return 1.0 if x > 1.0 else (x if x > 0.0 else 0.0)
+
+
+def segment_distance_pre(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
+    """:func:`sharedtable.geometry.segment_distance_pre` of one pair of segments of positive
+    length, operation for operation (the same floats)."""
+    rx = px - qx
+    ry = py - qy
+    f = d2x * rx + d2y * ry
+    c = d1x * rx + d1y * ry
+    b = d1x * d2x + d1y * d2y
+    denom = a * e - b * b
+    s = _unit((b * f - c * e) / denom) if denom > _EPS else 0.0
+    t = (b * s + f) / e
+    if t < 0:
+        s = _unit(-c / a)
+    elif t > 1:
+        s = _unit((b - c) / a)
+    t = _unit(t)
+    dx = (px + d1x * s) - (qx + d2x * t)
+    dy = (py + d1y * s) - (qy + d2y * t)
+    return math.sqrt(dx * dx + dy * dy)
+
+
+def distances_to_links(p0, d1, a, links, out) -> None:
+    """:func:`sharedtable.geometry.segment_distance_to_links` into ``out`` (m,), one segment at
+    a time (the same floats): ``p0``, ``d1`` (2, m), ``a`` (m,), ``links`` (5, 2) as there."""
+    for i in range(a.shape[0]):
+        px, py, ux, uy, ua = p0[0, i], p0[1, i], d1[0, i], d1[1, i], a[i]
+        d = segment_distance_pre(
+            px, py, ux, uy, ua, links[0, 0], links[1, 0], links[2, 0], links[3, 0], links[4, 0]
+        )
+        x = segment_distance_pre(
+            px, py, ux, uy, ua, links[0, 1], links[1, 1], links[2, 1], links[3, 1], links[4, 1]
+        )
+        out[i] = x if x < d else d
+
+
+_KERNELS = ("segment_distance", "arm_to_links_distance", "arm_distance", "obstacles_slack")
+_KERNELS += ("segment_valid", "_unit", "segment_distance_pre", "distances_to_links")
+interpreted = {name: globals()[name] for name in _KERNELS}  # the reference functions
+
+
+def load() -> bool:
+    """Compile the kernels with numba (from its on-disk cache after the first time), once per
+    process, unless numba is missing or ``SHAREDTABLE_JIT=0``; True if they are compiled."""
+    if _LOADED["done"]:
+        return _LOADED["compiled"]
+    _LOADED["done"] = True
+    if os.environ.get("SHAREDTABLE_JIT", "1") == "0":
+        return False
+    try:
+        import numba
+    except ImportError:
+        return False
+    g = globals()
+    # Rebind every name first: a compiled kernel resolves the kernels it calls by name.
+    for name in _KERNELS:
+        g[name] = numba.njit(cache=True, nogil=True)(interpreted[name])
+    _LOADED["compiled"] = True
+    return True
+
+
+def compiled() -> bool:
+    """Are the kernels compiled (after :func:`load`)?"""
+    return _LOADED["compiled"]
+
+
+def obstacle_row(links, radii: float, margin: float) -> tuple[float, ...]:
+    """One obstacle as :func:`obstacles_slack` takes it: its two links (``((x, y, dx, dy, a),
+    (x, y, dx, dy, a))`` [m, m^2]), the radii sum and the margin [m], as 12 floats."""
+    return tuple(float(v) for v in (*links[0], *links[1], radii, margin))
