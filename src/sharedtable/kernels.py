@@ -213,8 +213,83 @@ def distances_to_links(p0, d1, a, links, out) -> None:
         out[i] = x if x < d else d
 
 
+def path_at(ts, xs, ys, t):
+    """A time-parameterised joint path's configuration [rad] at time ``t`` [s]:
+    :meth:`sharedtable.sim.trajectory.Trajectory.at` (the same floats) of waypoint times
+    ``ts`` [s] and waypoints ``xs``, ``ys`` [rad]."""
+    n = len(ts)
+    if t >= ts[n - 1]:
+        return xs[n - 1], ys[n - 1]
+    if t <= 0.0:
+        return xs[0], ys[0]
+    lo, hi = 1, n  # bisect_left(ts, t, 1): the first waypoint time >= t
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if ts[mid] < t:
+            lo = mid + 1
+        else:
+            hi = mid
+    t0, t1 = ts[lo - 1], ts[lo]
+    a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
+    return xs[lo - 1] + a * (xs[lo] - xs[lo - 1]), ys[lo - 1] + a * (ys[lo] - ys[lo - 1])
+
+
+def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
+              h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r,
+              known, min_seen):  # fmt: skip
+    """The run-ahead loop of :func:`sharedtable.sim.leap.ordinary_steps` (see there): how many
+    control steps from world time ``t`` [s] are ordinary, and the state after them.
+
+    Per arm: its five floats, its path ``(ts, xs, ys)`` (:func:`path_at`; used when ``on``),
+    its phase clock [s], clock step [s] (0: still) and phase end [s] (minus the phase
+    machine's tolerance), and its configuration [rad] as the next step's clearance sees it.
+    ``radii``: the two capsule radii [m]; ``band``: the quiet interval (low, high) [m];
+    ``reach``: how much the clearance changes at most per step [m]; ``slack``: the bound's
+    margin over round-off [m]; ``spare``: its allowance [m] until the first exact clearance,
+    ``dev_r`` [m] the robot's distance from its path at the first step; ``known``: the last
+    exact clearance [m] (NaN: none); ``min_seen``: the monitor's smallest clearance so far [m].
+
+    Returns ``(steps, t, robot clock, human clock, least clearance computed)`` (inf: none).
+    """
+    lo, hi = band
+    ahead = 0
+    low = math.inf
+    floor = max(lo, min_seen)  # a skipped step's clearance stays above this
+    steps = 0
+    while steps < horizon and t < until:  # step ``steps + 1`` starts at ``t``
+        hnext = hclock + h_dt
+        rnext = rclock + r_dt
+        if hnext >= h_end or rnext >= r_end:
+            break
+        ahead += 1
+        bound = ahead * reach + spare
+        # Skipped: certainly quiet, and no lower than the smallest clearance so far.
+        if not (known - bound > floor and known + bound < hi):
+            if r_on and steps:
+                rq1, rq2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
+            if h_on:
+                hq1, hq2 = path_at(hpath[0], hpath[1], hpath[2], hnext)
+            d = arm_distance(
+                rarm[0], rarm[1], rarm[2], rarm[3], rarm[4], rq1, rq2,
+                harm[0], harm[1], harm[2], harm[3], harm[4], hq1, hq2,
+            )  # fmt: skip
+            c = d - radii[0] - radii[1]  # = arm_clearance
+            if not lo < c < hi:
+                break
+            known, ahead = c, 0
+            spare = slack + (dev_r if steps == 0 else 0.0)
+            if c < low:
+                low = c
+                floor = max(lo, min(low, min_seen))
+        steps += 1
+        t += dt
+        hclock, rclock = hnext, rnext
+    return steps, t, rclock, hclock, low
+
+
 _KERNELS = ("segment_distance", "arm_to_links_distance", "arm_distance", "obstacles_slack")
 _KERNELS += ("segment_valid", "_unit", "segment_distance_pre", "distances_to_links")
+_KERNELS += ("path_at", "run_ahead")
 interpreted = {name: globals()[name] for name in _KERNELS}  # the reference functions
 
 

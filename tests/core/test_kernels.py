@@ -198,3 +198,23 @@ def test_the_kernels_stay_interpreted_when_told(tmp_path):
     env = {**os.environ, "SHAREDTABLE_JIT": "0"}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert done.stdout.split() == ["False", "False"]
+
+
+def test_path_at_is_trajectory_at(compiled):
+    """The leap's kernel follows a path as :meth:`Trajectory.at` does, interpreted on the
+    lists and compiled on the arrays of :meth:`Trajectory.kernel_path`, to the bit."""
+    from sharedtable.sim.trajectory import Trajectory
+
+    rng = np.random.default_rng(23)
+    for k in range(200):
+        path = rng.uniform(-3.0, 3.0, size=(int(rng.integers(2, 9)), 2))
+        if k % 4 == 0:
+            path[2 % len(path)] = path[1]  # a zero-length segment
+        traj = Trajectory(path, 1.3)
+        arrays = traj.kernel_path()
+        lists = (traj._t, [p[0] for p in traj._p], [p[1] for p in traj._p])
+        for t in [*rng.uniform(-0.1, traj.duration + 0.1, size=20), 0.0, *traj.times]:
+            expected = traj.at(float(t))
+            assert PY["path_at"](*lists, float(t)) == expected
+            got = compiled.path_at(*arrays, float(t))
+            assert tuple(_bits(v) for v in got) == tuple(_bits(v) for v in expected)

@@ -31,6 +31,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from sharedtable import kernels
 from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.motion import ArmMotion, Coast
@@ -39,6 +41,7 @@ from sharedtable.sim.trajectory import Trajectory
 HORIZON_STEPS = 4096  # control steps run ahead at most by one leap
 SLACK_M = 1e-9  # [m] margin of the skipping bound over round-off in positions and distances
 _END_S = 1e-9  # [s] the phase machine's tolerance on a phase's end
+_NO_PATH = Trajectory(np.zeros((2, 2)), 1.0)  # stands in for an arm without a path (unused)
 
 
 @dataclass(frozen=True)
@@ -109,7 +112,6 @@ def ordinary_steps(
     h_dt = dt if hc.advances else 0.0
     rtraj, htraj = rc.traj, hc.traj
     rarm, harm = rob.arm, hum.arm
-    ra, ha = rarm.radius, harm.radius
     t, rclock, hclock = time_s, rc.clock_s, hc.clock_s
     # Per step the clearance changes by at most the moving arms' reaches, plus ``spare``: how
     # far the arms stood from where ``known`` was measured beyond that, and round-off. An arm
@@ -121,42 +123,19 @@ def ordinary_steps(
     if htraj:
         reach += step_reach(harm, htraj, hclock, dt)
         dev_h = _moved(harm, hum.q, htraj.at(hclock))
-    rargs, hargs = rarm.kernel_args, harm.kernel_args
-    rq, hq = rob.q, hum.q  # where the next step's clearance sees the arms
-    known = math.nan  # the last exactly computed clearance, ``ahead`` steps back
+    known = math.nan  # the last exactly computed clearance
     spare = SLACK_M
     if last is not None:  # measured before the arms' last motions
         known, rq_then, hq_then = last
         spare += _moved(rarm, rq_then, rob.q) + _moved(harm, hq_then, hum.q) + dev_r + dev_h
-    ahead = 0
-    low = math.inf  # the smallest clearance computed in the run
-    floor = max(lo, min_seen_m)  # a skipped step's clearance stays above this
-    steps = 0
-    while steps < HORIZON_STEPS and t < until:  # step ``steps + 1`` starts at ``t``
-        hnext = hclock + h_dt
-        rnext = rclock + r_dt
-        if hnext >= h_end or rnext >= r_end:
-            break
-        ahead += 1
-        bound = ahead * reach + spare
-        # Skipped: certainly quiet, and no lower than the smallest clearance so far.
-        if not (known - bound > floor and known + bound < hi):
-            if rtraj and steps:
-                rq = rtraj.at(rclock)
-            if htraj:
-                hq = htraj.at(hnext)
-            d = kernels.arm_distance(*rargs, rq[0], rq[1], *hargs, hq[0], hq[1])
-            c = d - ra - ha  # = arm_clearance
-            if not lo < c < hi:
-                break
-            known, ahead = c, 0
-            spare = SLACK_M + (dev_r if steps == 0 else 0.0)
-            if c < low:
-                low = c
-                floor = max(lo, min(low, min_seen_m))
-        steps += 1
-        t += dt
-        hclock, rclock = hnext, rnext
+    steps, t, rclock, hclock, low = kernels.run_ahead(
+        rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rclock,
+        r_dt, r_end, rob.q[0], rob.q[1],
+        harm.kernel_args, (htraj or _NO_PATH).kernel_path(), htraj is not None, hclock,
+        h_dt, h_end, hum.q[0], hum.q[1],
+        (rarm.radius, harm.radius), (lo, hi), t, dt, until, HORIZON_STEPS, reach, SLACK_M,
+        spare, dev_r, known, min_seen_m,
+    )  # fmt: skip
     if steps == 0:
         return None
     rq = rtraj.at(rclock) if rtraj else rob.q

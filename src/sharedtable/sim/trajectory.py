@@ -11,6 +11,8 @@ from bisect import bisect_left
 
 import numpy as np
 
+from sharedtable import kernels
+
 
 class Trajectory:
     """A piecewise-linear joint path with times.
@@ -32,6 +34,7 @@ class Trajectory:
             t += max(abs(b0 - a0), abs(b1 - a1)) / speed
             ts.append(t)
         self._t = ts
+        self._kernel_path: tuple | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -55,6 +58,18 @@ class Trajectory:
         a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
         p0, p1 = ps[k - 1], ps[k]
         return (p0[0] + a * (p1[0] - p0[0]), p0[1] + a * (p1[1] - p0[1]))
+
+    def kernel_path(self) -> tuple:
+        """The path as :func:`sharedtable.kernels.path_at` takes it: waypoint times [s] and
+        the two joints' waypoints [rad], as numpy arrays when the kernels are compiled, else
+        as lists of floats (which index fast interpreted)."""
+        compiled = kernels.compiled()
+        if self._kernel_path is None or self._kernel_path[0] is not compiled:
+            path = (self._t, [p[0] for p in self._p], [p[1] for p in self._p])
+            if compiled:
+                path = tuple(np.array(v, dtype=float) for v in path)
+            self._kernel_path = (compiled, path)
+        return self._kernel_path[1]
 
     def rate_bound(self, w1: float, w2: float, t: float) -> float:
         """The largest ``w1 |dq1/dt| + w2 |dq2/dt|`` on the path from time ``t`` [s] on (0 once
