@@ -21,8 +21,10 @@ processes' load does not inflate them), except where wall time is said. Per chil
 2. Episodes: CPU (and wall) time of ``simulate_episode`` (exact planner) per condition
    (easy/hard x task-oriented/supportive) and seed, and of the symbolic game
    (:func:`sharedtable.game.play`) of the same policies and seeds; their ratio. One ``fig2``
-   episode first warms the imports (caches stay warm across the episodes of a child, as in a
-   worker of ``reproduce``). ``random``: one episode per layout ``random-2-0`` ..
+   episode first warms the imports, and each layout's conflict model, which both use, is
+   built before any timing (caches stay warm across the episodes of a child, as in a worker
+   of ``reproduce``). Each child says whether its tree's kernels (:mod:`sharedtable.kernels`)
+   run compiled. ``random``: one episode per layout ``random-2-0`` ..
    ``random-2-19`` and robot with the stochastic human (seed 0).
 3. Path cost of the exact planner (96 cells per joint) against the same planner on a 384-cell
    grid, on the blocked queries both solve: the benchmark's set and 60 more seeded queries,
@@ -131,6 +133,10 @@ def episodes(seeds: int) -> dict:
     from sharedtable.sim.world import simulate_episode
 
     simulate_episode(load_layout("fig2"), "supportive", "closest", "exact", 0)  # imports
+    for lay_name in dict.fromkeys(lay for lay, _ in CONDITIONS):
+        # Once per layout and process, as a sweep builds it; before any timing, or the first
+        # episode of a layout would pay for it while its game found it built.
+        ConflictModel.for_layout(load_layout(lay_name))
     out = {}
     for lay_name, robot in CONDITIONS:
         lay = load_layout(lay_name)
@@ -201,7 +207,7 @@ def path_costs(sets: list[tuple[int, int]], refine_rounds: int) -> dict:
 
 
 def child(spec: dict) -> dict:
-    out: dict = {}
+    out: dict = {"kernels": _kernels()}
     if spec.get("episodes"):
         out["episodes"] = episodes(spec["episodes"])
     if spec.get("random"):
@@ -220,6 +226,15 @@ def child(spec: dict) -> dict:
             f"refine_rounds={r}": path_costs(spec["costs"], r) for r in spec["refine_rounds"]
         }
     return out
+
+
+def _kernels() -> str:
+    """Whether this tree's scalar kernels run compiled (numba) or interpreted."""
+    try:
+        from sharedtable import kernels
+    except ImportError:
+        return "none (a tree from before sharedtable.kernels)"
+    return "compiled (numba)" if kernels.load() else "interpreted"
 
 
 # ---------------------------------------------------------------- parent: orchestration
@@ -356,6 +371,8 @@ def report_episodes(runs: dict[str, list[dict]]) -> None:
         "ratio = episode / game and speed-up = against / this, each the median of the rounds' "
         "own ratios; wall = the same ratio by wall-clock time"
     )
+    for n in names:
+        print(f"   {n}: kernels {first[n].get('kernels', '?')}")
     head = "".join(f"{n + ': sim':>14s}{'game':>8s}{'ratio':>7s}{'wall':>6s}" for n in names)
     print(f"{'condition':24s}{head}" + ("   speed-up" if len(names) > 1 else ""))
     spread = {}  # this tree's episode/game ratio in each round, per condition
