@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 
 _EPS = 1e-15  # [m^2] squared length below which a segment counts as a point
 _LOADED = {"done": False, "compiled": False}
@@ -305,10 +306,14 @@ def load() -> bool:
         import numba
     except ImportError:
         return False
-    g = globals()
-    # Rebind every name first: a compiled kernel resolves the kernels it calls by name.
-    for name in _KERNELS:
-        g[name] = numba.njit(cache=True, nogil=True)(interpreted[name])
+    try:
+        compiled = {n: numba.njit(cache=True, nogil=True)(interpreted[n]) for n in _KERNELS}
+    except RuntimeError as exc:  # e.g. nowhere to write numba's cache: stay interpreted
+        warnings.warn(f"sharedtable kernels stay interpreted: {exc}", stacklevel=2)
+        return False
+    # Rebind every name before the first call: a compiled kernel resolves the kernels it
+    # calls by name, when it is compiled.
+    globals().update(compiled)
     _LOADED["compiled"] = True
     return True
 
