@@ -193,7 +193,7 @@ def test_episodes_are_the_same_compiled_and_interpreted(compiled):
     assert fast["paths"] == slow["paths"]
 
 
-def test_the_kernels_stay_interpreted_when_told(tmp_path):
+def test_the_kernels_stay_interpreted_when_told():
     code = "from sharedtable import kernels; print(kernels.load(), kernels.compiled())"
     env = {**os.environ, "SHAREDTABLE_JIT": "0"}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
@@ -218,3 +218,26 @@ def test_path_at_is_trajectory_at(compiled):
             assert PY["path_at"](*lists, float(t)) == expected
             got = compiled.path_at(*arrays, float(t))
             assert tuple(_bits(v) for v in got) == tuple(_bits(v) for v in expected)
+
+
+def test_a_numba_that_cannot_cache_leaves_the_kernels_interpreted():
+    """``numba.njit(cache=True)`` raises RuntimeError when it finds nowhere to write its
+    cache; the simulator then runs interpreted, with a warning, instead of failing."""
+    code = (
+        "import sys, types, warnings\n"
+        "fake = types.ModuleType('numba')\n"
+        "def njit(**options):\n"
+        "    raise RuntimeError('cannot cache function: no locator available')\n"
+        "fake.njit = njit\n"
+        "sys.modules['numba'] = fake\n"
+        "from sharedtable import kernels\n"
+        "with warnings.catch_warnings(record=True) as seen:\n"
+        "    warnings.simplefilter('always')\n"
+        "    print(kernels.load(), kernels.compiled(), len(seen), seen[0].message)\n"
+        "print(kernels.segment_distance is kernels.interpreted['segment_distance'])\n"
+    )
+    env = {**os.environ, "SHAREDTABLE_JIT": "1"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    first, second = done.stdout.splitlines()
+    assert first.startswith("False False 1 sharedtable kernels stay interpreted: cannot cache")
+    assert second == "True"
