@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,18 +38,21 @@ class ArmGeometry:
     radius: float  # [m] capsule radius of both links
     q1_limits: tuple[float, float] = (-1.5 * math.pi, 1.5 * math.pi)  # [rad]
     q2_limits: tuple[float, float] = (0.15, TWO_PI - 0.15)  # [rad]
+    # The arm as :mod:`sharedtable.kernels` takes it: base x, y [m], heading [rad], link
+    # lengths [m] (set from the fields above).
+    kernel_args: tuple[float, float, float, float, float] = field(
+        init=False, repr=False, compare=False
+    )
+
+    def __post_init__(self) -> None:
+        args = (self.base_xy[0], self.base_xy[1], self.heading, self.link1, self.link2)
+        object.__setattr__(self, "kernel_args", args)
 
     @property
     def reach(self) -> float:
         """[m] the farthest hand distance from the base allowed by the q2 limits."""
         q2 = self.q2_limits[0]
         return float(math.hypot(self.link1 + self.link2 * math.cos(q2), self.link2 * math.sin(q2)))
-
-    @property
-    def kernel_args(self) -> tuple[float, float, float, float, float]:
-        """The arm as :mod:`sharedtable.kernels` takes it: base x, y [m], heading [rad], link
-        lengths [m]."""
-        return (self.base_xy[0], self.base_xy[1], self.heading, self.link1, self.link2)
 
     @property
     def limits(self) -> np.ndarray:
