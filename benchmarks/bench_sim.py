@@ -3,8 +3,8 @@ episodes against the symbolic game, the exact planner's path cost against a fine
 whole ``reproduce`` commands at 1 and 2 jobs.
 
 Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [--against SRC]
-[--parts planners,episodes,random,costs,reproduce] [--reproduce-runs N]`` (``--profile`` prints
-cProfile's top entries of hard episodes instead).
+[--parts planners,episodes,random,costs,reproduce] [--reproduce-runs N] [--human closest]``
+(``--profile`` prints cProfile's top entries of hard episodes instead).
 
 Every measurement runs in fresh child processes (one per source tree and round, alternated), so
 ``--against SRC`` (the ``src`` of another checkout, e.g. a ``git worktree`` of an older commit)
@@ -20,7 +20,8 @@ processes' load does not inflate them), except where wall time is said. Per chil
    seeded set of blocked queries (robot around the human's arm, ``tests/sim/test_planning.py``).
 2. Episodes: CPU (and wall) time of ``simulate_episode`` (exact planner) per condition
    (easy/hard x task-oriented/supportive) and seed, and of the symbolic game
-   (:func:`sharedtable.game.play`) of the same policies and seeds; their ratio. One ``fig2``
+   (:func:`sharedtable.game.play`) of the same policies and seeds (the closest-first human, or
+   ``--human``); their ratio. One ``fig2``
    episode first warms the imports, and each layout's conflict model, which both use, is
    built before any timing (caches stay warm across the episodes of a child, as in a worker
    of ``reproduce``). Each child says whether its tree's kernels (:mod:`sharedtable.kernels`)
@@ -123,7 +124,7 @@ def blocked_queries(n: int, seed: int = 11) -> list:
     return queries(load_layout("hard"), n, seed=seed)
 
 
-def episodes(seeds: int) -> dict:
+def episodes(seeds: int, human: str = "closest") -> dict:
     """Per condition: [(sim wall [s], game wall [s], sim metrics, sim CPU [s], game CPU [s])]
     per seed (CPU: this process's time, unaffected by other processes on a shared machine)."""
     from sharedtable.conflicts import ConflictModel
@@ -143,13 +144,13 @@ def episodes(seeds: int) -> dict:
         rows = []
         for seed in range(seeds):
             c0, t0 = time.process_time(), time.perf_counter()
-            _, result = simulate_episode(lay, robot, "closest", "exact", seed)
+            _, result = simulate_episode(lay, robot, human, "exact", seed)
             c1, t1 = time.process_time(), time.perf_counter()
             model = ConflictModel.for_layout(lay)
             play(
                 lay.state,
                 make_robot_policy(robot, model),
-                make_human_policy("closest", model),
+                make_human_policy(human, model),
                 model,
                 np.random.default_rng(seed),
             )
@@ -209,7 +210,7 @@ def path_costs(sets: list[tuple[int, int]], refine_rounds: int) -> dict:
 def child(spec: dict) -> dict:
     out: dict = {"kernels": _kernels()}
     if spec.get("episodes"):
-        out["episodes"] = episodes(spec["episodes"])
+        out["episodes"] = episodes(spec["episodes"], spec.get("human", "closest"))
     if spec.get("random"):
         out["random"] = random_episodes()
     if spec.get("planners"):
@@ -476,6 +477,9 @@ def main() -> None:
     ap.add_argument("--profile", type=int, metavar="N", help="profile N hard episodes")
     ap.add_argument("--parts", default=",".join(PARTS), help="comma-separated parts to run")
     ap.add_argument("--reproduce-runs", type=int, default=25, help="reproduce --runs N")
+    ap.add_argument(
+        "--human", default="closest", help="the episodes' simulated human (closest, stochastic)"
+    )
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
@@ -498,6 +502,7 @@ def main() -> None:
         for name, src in trees.items():
             spec = {
                 "episodes": args.episodes if "episodes" in parts else 0,
+                "human": args.human,
                 "random": "random" in parts,
                 "seeds": args.seeds,
                 # OMPL: slow, once
