@@ -318,7 +318,7 @@ def links_distance(la: Links, lb: Links) -> float:
     """Distance [m] between two arms' links (:func:`arm_links`): the least
     :func:`segment_distance_xy` over the four link pairs (the first least kept)."""
     (a0, a1), (b0, b1) = la, lb
-    return min(kernels.segment_distance(*p, *q) for p in (a0, a1) for q in (b0, b1))
+    return kernels.links_distance(*a0, *a1, *b0, *b1)
 
 
 def capsule_clearance(

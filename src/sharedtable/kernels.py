@@ -66,10 +66,9 @@ def segment_distance(px, py, d1x, d1y, a, qx, qy, d2x, d2y, e) -> float:
     return math.sqrt(dx * dx + dy * dy)
 
 
-def arm_to_links_distance(bx, by, h, l1, l2, q1, q2, ox, oy, odx, ody, oa, px, py, pdx, pdy, pa):
-    """Centre-line distance [m] from an arm at ``(q1, q2)`` to two links ``o`` and ``p``: the
-    least :func:`segment_distance` over the four link pairs (the arm's first link against
-    ``o``, then ``p``, then its second link; the first least kept)."""
+def arm_links(bx, by, h, l1, l2, q1, q2):
+    """An arm's two links at ``(q1, q2)`` [rad] by forward kinematics: ``x, y, dx, dy,
+    dx^2 + dy^2`` of the first, then of the second (10 floats)."""
     a1 = h + q1
     ex = bx + l1 * math.cos(a1)
     ey = by + l1 * math.sin(a1)
@@ -80,39 +79,41 @@ def arm_to_links_distance(bx, by, h, l1, l2, q1, q2, ox, oy, odx, ody, oa, px, p
     u1y = ey - by
     u2x = hx - ex
     u2y = hy - ey
-    ua = u1x * u1x + u1y * u1y
-    ub = u2x * u2x + u2y * u2y
-    d = segment_distance(bx, by, u1x, u1y, ua, ox, oy, odx, ody, oa)
-    x = segment_distance(bx, by, u1x, u1y, ua, px, py, pdx, pdy, pa)
+    return bx, by, u1x, u1y, u1x * u1x + u1y * u1y, ex, ey, u2x, u2y, u2x * u2x + u2y * u2y
+
+
+def links_distance(ax, ay, adx, ady, aa, bx, by, bdx, bdy, ba, ox, oy, odx, ody, oa, px, py,
+                   pdx, pdy, pa) -> float:  # fmt: skip
+    """Distance [m] between links ``a``, ``b`` (one arm) and ``o``, ``p`` (the other): the
+    least :func:`segment_distance` over the four pairs (``a`` against ``o``, then ``p``, then
+    ``b``; the first least kept)."""
+    d = segment_distance(ax, ay, adx, ady, aa, ox, oy, odx, ody, oa)
+    x = segment_distance(ax, ay, adx, ady, aa, px, py, pdx, pdy, pa)
     if x < d:
         d = x
-    x = segment_distance(ex, ey, u2x, u2y, ub, ox, oy, odx, ody, oa)
+    x = segment_distance(bx, by, bdx, bdy, ba, ox, oy, odx, ody, oa)
     if x < d:
         d = x
-    x = segment_distance(ex, ey, u2x, u2y, ub, px, py, pdx, pdy, pa)
+    x = segment_distance(bx, by, bdx, bdy, ba, px, py, pdx, pdy, pa)
     if x < d:
         d = x
     return d
 
 
+def arm_to_links_distance(bx, by, h, l1, l2, q1, q2, ox, oy, odx, ody, oa, px, py, pdx, pdy, pa):
+    """Centre-line distance [m] from an arm at ``(q1, q2)`` to two links ``o`` and ``p``
+    (:func:`links_distance` of its :func:`arm_links`)."""
+    return links_distance(
+        *arm_links(bx, by, h, l1, l2, q1, q2), ox, oy, odx, ody, oa, px, py, pdx, pdy, pa
+    )
+
+
 def arm_distance(bx, by, h, l1, l2, q1, q2, cx, cy, k, m1, m2, r1, r2) -> float:
     """Centre-line distance [m] between two arms: ``(bx, by, h, l1, l2)`` at ``(q1, q2)`` and
-    ``(cx, cy, k, m1, m2)`` at ``(r1, r2)`` (the second arm's links by the same forward
-    kinematics, :func:`arm_to_links_distance` of them)."""
-    b1 = k + r1
-    fx = cx + m1 * math.cos(b1)
-    fy = cy + m1 * math.sin(b1)
-    b2 = b1 + r2
-    gx = fx + m2 * math.cos(b2)
-    gy = fy + m2 * math.sin(b2)
-    v1x = fx - cx
-    v1y = fy - cy
-    v2x = gx - fx
-    v2y = gy - fy
-    va = v1x * v1x + v1y * v1y
-    vb = v2x * v2x + v2y * v2y
-    return arm_to_links_distance(
-        bx, by, h, l1, l2, q1, q2, cx, cy, v1x, v1y, va, fx, fy, v2x, v2y, vb
+    ``(cx, cy, k, m1, m2)`` at ``(r1, r2)`` (:func:`links_distance` of their
+    :func:`arm_links`)."""
+    return links_distance(
+        *arm_links(bx, by, h, l1, l2, q1, q2), *arm_links(cx, cy, k, m1, m2, r1, r2)
     )
 
 
@@ -288,7 +289,8 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     return steps, t, rclock, hclock, low
 
 
-_KERNELS = ("segment_distance", "arm_to_links_distance", "arm_distance", "obstacles_slack")
+_KERNELS = ("segment_distance", "arm_links", "links_distance", "arm_to_links_distance")
+_KERNELS += ("arm_distance", "obstacles_slack")
 _KERNELS += ("segment_valid", "_unit", "segment_distance_pre", "distances_to_links")
 _KERNELS += ("path_at", "run_ahead")
 interpreted = {name: globals()[name] for name in _KERNELS}  # the reference functions
