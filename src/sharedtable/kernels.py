@@ -7,10 +7,14 @@ fuse them without fast-math, and the sines, cosines and square roots are the C l
 both (tested on random inputs, ``tests/core/test_kernels.py``). So a result never depends on
 whether the extra is installed; only the speed does.
 
-The simulator calls :func:`load` when it builds a world or a collision checker (importing
-numba takes about 0.5 s, so importing this module does not); ``SHAREDTABLE_JIT=0`` keeps the
-kernels interpreted. Callers reach the kernels through this module's attributes
-(``kernels.arm_distance(...)``), which :func:`load` rebinds to the compiled functions.
+Compiling pays only where a process runs many episodes: after the one-time compilation
+(cached on disk), each process pays about 0.9 s to import numba and set up its compiler. So
+:func:`load` is called where it pays: by the experiment runner in a worker that runs at least
+:data:`MIN_RUNS_PER_PROCESS` runs, by the benchmarks, and in every world with
+``SHAREDTABLE_JIT=1`` (:func:`requested`); ``SHAREDTABLE_JIT=0`` keeps the kernels interpreted
+even then. Importing this module does not import numba. Callers reach the kernels through this
+module's attributes (``kernels.arm_distance(...)``), which :func:`load` rebinds to the compiled
+functions.
 
 Units: positions and lengths [m], squared lengths [m^2], angles [rad]. An *arm* is passed as
 its five floats ``bx, by, heading, l1, l2`` (:attr:`~sharedtable.geometry.ArmGeometry.kernel_args`);
@@ -318,6 +322,17 @@ def load() -> bool:
     globals().update(compiled)
     _LOADED["compiled"] = True
     return True
+
+
+def requested() -> bool:
+    """Does ``SHAREDTABLE_JIT=1`` ask every world to compile the kernels?"""
+    return os.environ.get("SHAREDTABLE_JIT") == "1"
+
+
+# Runs per process from which the experiment runner compiles the kernels: compiling costs a
+# process about 0.9 s (after the one-time compilation) and saves about 8 ms per run of the
+# paper's experiment (docs/simulation.md, *Compiled kernels*).
+MIN_RUNS_PER_PROCESS = 100
 
 
 def compiled() -> bool:

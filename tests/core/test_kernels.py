@@ -162,6 +162,7 @@ def recorded(self, start, goal, checker, rng=None):
     paths.update(r.status.encode() + (b"" if r.path is None else r.path.tobytes()))
     return r
 ExactGridPlanner.plan = recorded
+kernels.load()  # compiles unless SHAREDTABLE_JIT=0
 out = {}
 for lay, robot, human, seed in [("hard", "task-oriented", "closest", 6),
                                 ("hard", "supportive", "stochastic", 1),

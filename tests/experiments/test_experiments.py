@@ -460,3 +460,19 @@ def test_a_file_named_by_a_path_option_is_part_of_the_run_identity(tmp_path):
         "policy",
         "options",
     }
+
+
+@pytest.mark.parametrize("per_process, compiles", [(8, True), (9, False)])
+def test_the_runner_compiles_the_kernels_only_where_they_pay(
+    small, tmp_path, monkeypatch, per_process, compiles
+):
+    """8 runs in one process: compiled when the threshold is 8 runs per process, not at 9
+    (the threshold counts a worker's share of the runs left to do)."""
+    from sharedtable import kernels
+
+    calls = []
+    monkeypatch.setattr(kernels, "MIN_RUNS_PER_PROCESS", per_process)
+    monkeypatch.setattr(kernels, "load", lambda: calls.append(1) or False)
+    rep = run_experiment(small, tmp_path, jobs=1, progress=False)
+    assert rep.executed == 8
+    assert len(calls) == (8 if compiles else 0)  # once per run, before it (a no-op after)

@@ -12,12 +12,14 @@ executor and however many workers ran it.
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from sharedtable import kernels
 from sharedtable.errors import SharedTableError
 from sharedtable.experiments.executors import make_executor
 from sharedtable.experiments.results import ResultsStore
@@ -38,8 +40,12 @@ class RunReport:
     executor: str = "process"
 
 
-def execute_run(run: Run, experiment: str = "") -> dict:
-    """Simulate one run; returns its results row (identity, metrics, parameters)."""
+def execute_run(run: Run, experiment: str = "", compile_kernels: bool = False) -> dict:
+    """Simulate one run; returns its results row (identity, metrics, parameters).
+    ``compile_kernels``: compile the simulator's kernels in this process first
+    (:func:`sharedtable.kernels.load`; the same results, faster over many runs)."""
+    if compile_kernels:
+        kernels.load()
     from sharedtable.sim.metrics import METRIC_KEYS, episode_metrics
     from sharedtable.sim.world import simulate_episode
 
@@ -104,7 +110,12 @@ def run_experiment(
         existing = store.read()
         done = set(existing["run_id"]) & set(order)
         todo = [r for r in runs if r.run_id not in done]
-        runner = make_executor(executor, worker_count(jobs, len(todo)), scheduler)
+        workers = worker_count(jobs, len(todo))
+        runner = make_executor(executor, workers, scheduler)
+        # Compiled kernels only where they pay for a process's set-up (same results either way).
+        run_fn = functools.partial(
+            execute_run, compile_kernels=len(todo) >= kernels.MIN_RUNS_PER_PROCESS * workers
+        )
         pending: list[dict] = []
         executed = 0
         last_save = time.monotonic()
@@ -118,7 +129,7 @@ def run_experiment(
         try:
             with _progress(progress, len(todo)) as bar:
                 task = bar.add_task(f"{exp.name}: {len(todo)} runs", total=len(todo))
-                for row in runner.execute(execute_run, todo, exp.name) if todo else ():
+                for row in runner.execute(run_fn, todo, exp.name) if todo else ():
                     if on_row is not None:
                         on_row(row)
                     pending.append(row)

@@ -105,7 +105,8 @@ class World:
         self.rest = {o: tuple(map(float, self.geometry.rest_configuration(o))) for o in Owner}
         self.log_steps = log_steps
         self.fast_forward = fast_forward
-        kernels.load()  # the compiled clearances, if the ``fast`` extra is installed
+        if kernels.requested():  # SHAREDTABLE_JIT=1 (the experiment runner decides itself)
+            kernels.load()
         self.reset()
 
     # ------------------------------------------------------------------ engine

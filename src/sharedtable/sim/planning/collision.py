@@ -77,7 +77,6 @@ class ArmObstacleChecker:
         self._obs_flat = (*self._obs_links[0], *self._obs_links[1])
         self._arm_args = arm.kernel_args
         self._rr = arm.radius + other.radius
-        kernels.load()
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
         self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
