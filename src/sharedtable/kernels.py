@@ -10,11 +10,11 @@ whether the extra is installed; only the speed does.
 Compiling pays only where a process runs many episodes: after the one-time compilation
 (cached on disk), each process pays about 0.9 s to import numba and set up its compiler. So
 :func:`load` is called where it pays: by the experiment runner in a worker that runs at least
-:data:`MIN_RUNS_PER_PROCESS` runs, by the benchmarks, and in every world with
-``SHAREDTABLE_JIT=1`` (:func:`requested`); ``SHAREDTABLE_JIT=0`` keeps the kernels interpreted
-even then. Importing this module does not import numba. Callers reach the kernels through this
-module's attributes (``kernels.arm_distance(...)``), which :func:`load` rebinds to the compiled
-functions.
+:data:`MIN_RUNS_PER_PROCESS` runs, by ``bench_sim.py`` and ``bench_kernels.py``, and in every
+world with ``SHAREDTABLE_JIT=1`` (:func:`requested`); ``SHAREDTABLE_JIT=0`` keeps the kernels
+interpreted even then. Importing this module does not import numba. Callers reach the
+kernels through this module's attributes (``kernels.arm_distance(...)``), which :func:`load`
+rebinds to the compiled functions.
 
 Units: positions and lengths [m], squared lengths [m^2], angles [rad]. An *arm* is passed as
 its five floats ``bx, by, heading, l1, l2`` (:attr:`~sharedtable.geometry.ArmGeometry.kernel_args`);
