@@ -144,3 +144,79 @@ def test_animations_of_conditions_no_longer_run_are_removed(experiment, tmp_path
     old.write_bytes(old.read_bytes() + b"edited by hand")
     spec.write_text(two.replace('"task-oriented", "supportive"', '"task-oriented"'))
     assert draw(spec, out).removed == [] and old.is_file()
+
+
+def test_a_runs_step_log_is_the_episode_simulated_again():
+    """The animated run keeps its step log (issue 28): the same entries as the episode
+    simulated again with a step log, and the same results row as the run without one."""
+    from sharedtable.experiments.runner import STEP_LOG_KEY, WALL_CLOCK_COLUMNS, execute_run
+    from sharedtable.experiments.spec import Run
+    from sharedtable.runs import make_episode
+
+    exp = load_experiment("paper")
+    c = next(c for c in exp.conditions() if c.label == "hard/task-oriented")
+    run = Run(c, 3)
+    logged = execute_run(run, "paper", log_runs=frozenset({run.run_id}))
+    plain = execute_run(run, "paper")
+    packed = logged.pop(STEP_LOG_KEY)
+    assert STEP_LOG_KEY not in plain
+    for key in WALL_CLOCK_COLUMNS:
+        logged.pop(key), plain.pop(key)
+    assert logged == plain and plain["safety_stops"] > 0  # a stop in the picture
+    world, _ = make_episode(c.load_layout(), seed=3, log_steps=True, **c.episode_options())
+    entries = packed.entries()
+    assert len(entries) == len(packed) == len(world.steps) > 500
+    assert entries == world.steps
+    assert [type(v) for v in entries[-1].values()] == [type(v) for v in world.steps[-1].values()]
+    assert entries[-1]["t"] == pytest.approx(plain["task_time_s"], abs=0.05)
+
+
+def test_reproduce_animates_the_runs_step_logs_without_simulating(
+    experiment, tmp_path, monkeypatch
+):
+    """``reproduce``'s runs keep the pictured runs' step logs and the animations draw them:
+    no episode is simulated again, and the file is the one a fresh simulation draws."""
+    import sharedtable.runs
+    from sharedtable.experiments.runner import run_experiment
+
+    spec, _ = experiment
+    spec.write_text(spec.read_text().replace("runs = 1", "runs = 2"))
+    exp = load_experiment(spec)
+    wanted = pictures.pictured_runs(exp)
+    assert wanted == {r.run_id for r in exp.runs() if r.seed == exp.first_seed}
+    out = tmp_path / "out"
+    report = run_experiment(exp, out, progress=False, log_runs=wanted)
+    assert set(report.step_logs) == wanted and report.executed == 2
+    assert not any(c.startswith("_") for c in report.results.columns)  # not stored
+
+    def boom(*a, **k):
+        raise AssertionError("simulated again")
+
+    monkeypatch.setattr(sharedtable.runs, "make_episode", boom)
+    with pictures.Animations(exp, out, step_logs=report.step_logs) as anims:
+        done = pictures.PicturesReport()
+        anims.finish(_NoBar(), done)
+    gif = out / "episode_tiny_task-oriented.gif"
+    assert done.written == [gif]
+    monkeypatch.undo()
+    again = tmp_path / "again"
+    again.mkdir()
+    assert draw(spec, again).written == [again / gif.name]  # simulated again, same inputs
+    assert gif.read_bytes() == (again / gif.name).read_bytes()
+    assert json.loads(cache.sidecar_path(gif).read_text()) == json.loads(
+        cache.sidecar_path(again / gif.name).read_text()
+    )
+
+
+def test_no_step_log_is_kept_for_an_engine_that_films_itself():
+    pytest.importorskip("mujoco")
+    exp = load_experiment("paper", engine="mujoco")
+    assert pictures.pictured_runs(exp) == frozenset()
+
+
+class _NoBar:
+    def add_task(self, *a, **k):
+        return 0
+
+    def advance(self, *a, **k):
+        pass

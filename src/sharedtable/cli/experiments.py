@@ -93,6 +93,7 @@ def reproduce(
     One folder holds one experiment: a folder with another experiment's results is refused.
     Progress goes to stderr; stdout carries only the result.
     """
+    from sharedtable.experiments.pictures import pictured_runs
     from sharedtable.experiments.runner import run_experiment
     from sharedtable.experiments.spec import load_experiment
     from sharedtable.experiments.summary import markdown, summarize, to_json
@@ -121,8 +122,16 @@ def reproduce(
         if out.parent == RESULTS:
             output_dir(RESULTS)
     out = output_dir(out)
+    # The animated runs keep their step logs, so that the animations need not simulate them.
+    log_runs = pictured_runs(exp) if animations else frozenset()
     report = run_experiment(
-        exp, out, jobs=jobs, progress=not as_json, executor=executor, scheduler=scheduler
+        exp,
+        out,
+        jobs=jobs,
+        progress=not as_json,
+        executor=executor,
+        scheduler=scheduler,
+        log_runs=log_runs,
     )
     df = report.results
     meta = {
@@ -142,7 +151,7 @@ def reproduce(
     if animations:  # drawn from now on, while the summary and the plots are made
         from sharedtable.experiments.pictures import Animations
 
-        anims = Animations(exp, out, report.jobs)
+        anims = Animations(exp, out, report.jobs, step_logs=report.step_logs)
     with anims or contextlib.nullcontext():
         metrics = tuple(exp.spec.metrics)
         summary = summarize(

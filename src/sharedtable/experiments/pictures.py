@@ -22,10 +22,13 @@ from typing import TYPE_CHECKING, Any
 from sharedtable.viz.animation import DEFAULT_FPS, MAX_FRAMES, PLAYBACK_SPEED
 
 if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Mapping
+
     import pandas as pd
 
     from sharedtable.experiments.spec import Condition, Experiment
     from sharedtable.layout import Layout
+    from sharedtable.sim.steplog import PackedSteps
 
 
 @dataclass(frozen=True)
@@ -86,34 +89,57 @@ def animate_condition(
     options: AnimationOptions | None = None,
     digest: str | None = None,
     inputs: dict[str, Any] | None = None,
+    steps: PackedSteps | None = None,
 ) -> Path:
-    """Simulate one episode of ``condition`` with a step log and write its animation.
+    """Write the animation of ``condition``'s episode of ``seed``: of its step log ``steps``
+    if the run kept it (:func:`pictured_runs`), else of the episode simulated again with a
+    step log.
 
     When ``digest`` is given, the inputs are recorded beside the file
     (:func:`sharedtable.viz.cache.record`) once it is complete.
     """
-    from sharedtable.runs import make_episode
-    from sharedtable.viz.animation import animate_run
+    from sharedtable.viz.animation import animate_episode, animate_run
     from sharedtable.viz.cache import record
 
     opts = options or AnimationOptions()
     c = condition
     lay = c.load_layout()
-    world, _ = make_episode(lay, seed=seed, log_steps=True, **c.episode_options())
-    animate_run(
-        world,
-        lay,
-        path,
-        fps=opts.fps,
-        speed=opts.speed,
-        max_frames=opts.max_frames,
-        width_px=opts.width_px,
-        config=c.config,
-        title=c.label,
-    )
+    drawing = {
+        "fps": opts.fps,
+        "speed": opts.speed,
+        "max_frames": opts.max_frames,
+        "width_px": opts.width_px,
+        "config": c.config,
+        "title": c.label,
+    }
+    if steps is not None:
+        animate_episode(lay, steps.entries(), path, **drawing)
+    else:
+        from sharedtable.runs import make_episode
+
+        world, _ = make_episode(lay, seed=seed, log_steps=True, **c.episode_options())
+        animate_run(world, lay, path, **drawing)
     if digest is not None:
         record(path, digest, inputs or {})
     return path
+
+
+def pictured_runs(experiment: Experiment) -> frozenset[str]:
+    """The ids of the runs whose episodes the animations show (each pictured condition's
+    first seed) and whose step log a run can keep for them: the runner plays these with a
+    step log (``run_experiment(log_runs=...)``), so that :class:`Animations` need not
+    simulate them again. An engine that films itself (``mujoco``) or keeps no step log is
+    left out."""
+    from sharedtable.experiments.spec import Run
+    from sharedtable.kernel.engine import ENGINES
+    from sharedtable.viz.animation import FilmedEngine
+
+    ids = set()
+    for c in _shown_conditions(experiment):
+        engine = ENGINES.get(c.engine)
+        if engine.step_log and not issubclass(engine, FilmedEngine):
+            ids.add(Run(c, experiment.first_seed).run_id)
+    return frozenset(ids)
 
 
 class Animations:
@@ -127,6 +153,8 @@ class Animations:
         out_dir: the output folder (exists).
         jobs: worker processes.
         options: how animations are drawn (default :class:`AnimationOptions`).
+        step_logs: the step logs the runs kept, by run id (``RunReport.step_logs``); an
+            animation whose run is not among them simulates its episode again.
     """
 
     def __init__(
@@ -135,13 +163,16 @@ class Animations:
         out_dir: str | Path,
         jobs: int = 1,
         options: AnimationOptions | None = None,
+        step_logs: Mapping[str, PackedSteps] | None = None,
     ) -> None:
         out = Path(out_dir)
         self.options = opts = options or AnimationOptions()
         self.report = PicturesReport()
         shown = _shown_conditions(experiment)
         self.layouts = {c.layout: c.load_layout() for c in shown}
-        self.todo = _stale_animations(shown, experiment, out, self.layouts, opts, self.report)
+        self.todo = _stale_animations(
+            shown, experiment, out, self.layouts, opts, self.report, step_logs or {}
+        )
         keep = {animation_path(out, self.layouts[c.layout], c, opts.suffix) for c in shown}
         self.report.removed = _remove_other_animations(out, keep)
         self._pool, self._futures = None, []
@@ -152,8 +183,10 @@ class Animations:
             import matplotlib.backends.backend_agg  # noqa: F401
             import matplotlib.figure  # noqa: F401
 
-            import sharedtable.sim.world  # noqa: F401
             from sharedtable.experiments.executors import _watch_parent
+
+            if any(job[-1] is None for job in self.todo):  # an episode to simulate again
+                import sharedtable.sim.world  # noqa: F401
 
             self._pool = ProcessPoolExecutor(
                 max_workers=workers, initializer=_watch_parent, initargs=(os.getpid(),)
@@ -315,10 +348,11 @@ def _remove_other_animations(out: Path, keep: set[Path]) -> list[Path]:
     return removed
 
 
-def _stale_animations(shown, experiment, out: Path, layouts, opts, report) -> list[tuple]:
+def _stale_animations(shown, experiment, out: Path, layouts, opts, report, logs) -> list[tuple]:
     """The animation jobs whose file does not hold their inputs (the others go to
-    ``report.cached``); none for an engine that keeps no per-step log of arms (the symbolic
-    game)."""
+    ``report.cached``), each with its run's step log if ``logs`` has it; none for an engine
+    that keeps no per-step log of arms (the symbolic game)."""
+    from sharedtable.experiments.spec import Run
     from sharedtable.kernel.engine import ENGINES
     from sharedtable.viz.cache import inputs_digest, is_fresh
 
@@ -334,7 +368,8 @@ def _stale_animations(shown, experiment, out: Path, layouts, opts, report) -> li
         if is_fresh(path, digest):
             report.cached.append(path)
         else:
-            todo.append((c, seed, path, opts, digest, inputs))
+            steps = logs.get(Run(c, seed).run_id)
+            todo.append((c, seed, path, opts, digest, inputs, steps))
     return todo
 
 
@@ -345,5 +380,6 @@ __all__ = [
     "animate_condition",
     "animation_inputs",
     "animation_path",
+    "pictured_runs",
     "write_pictures",
 ]

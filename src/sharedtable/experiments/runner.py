@@ -17,7 +17,7 @@ import json
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from sharedtable import kernels
@@ -28,6 +28,7 @@ from sharedtable.experiments.spec import Experiment, Run
 
 SAVE_EVERY_S = 2.0  # [s] append finished rows at most this often (and at the end)
 WALL_CLOCK_COLUMNS = ("wall_time_s", "planning_time_s")  # [s] measured, not simulated
+STEP_LOG_KEY = "_step_log"  # a logged run's step log in its row (not a column: not stored)
 
 
 @dataclass
@@ -40,22 +41,31 @@ class RunReport:
     jobs: int  # workers used
     executor: str = "process"
     folder_rows: int = 0  # rows in the folder's table after the run (this experiment's, all seeds)
+    step_logs: dict = field(default_factory=dict)  # run_id -> PackedSteps of the logged runs
 
 
-def execute_run(run: Run, experiment: str = "", compile_kernels: bool = False) -> dict:
+def execute_run(
+    run: Run, experiment: str = "", compile_kernels: bool = False, log_runs: frozenset = frozenset()
+) -> dict:
     """Play one run; returns its results row: identity, the engine-neutral metrics (the
     kernel's), the engine's diagnostics, and its parameters (``engine_params`` as JSON, and one
     ``<engine>_<key>`` column each, e.g. ``sim_max_episode_s``).
     ``compile_kernels``: compile the simulator's kernels in this process first
-    (:func:`sharedtable.kernels.load`; the same results, faster over many runs)."""
+    (:func:`sharedtable.kernels.load`; the same results, faster over many runs).
+    ``log_runs``: the ids of the runs to play with a step log (the animated ones), which the
+    row then carries under :data:`STEP_LOG_KEY` (:class:`~sharedtable.sim.steplog.PackedSteps`;
+    the same metrics: logging executes every control step, with the same outcome)."""
     if compile_kernels:
         kernels.load()
     from sharedtable.kernel.metrics import TIMED_METRICS
     from sharedtable.runs import make_episode
 
     c = run.condition
+    log = run.run_id in log_runs
     t0 = time.perf_counter()
-    _, episode = make_episode(c.load_layout(), seed=run.seed, **c.episode_options())
+    engine, episode = make_episode(
+        c.load_layout(), seed=run.seed, log_steps=log, **c.episode_options()
+    )
     d = episode.all_metrics()
     row = run.identity_row() | {"experiment": experiment}
     row |= {k: d[k] for k in TIMED_METRICS} | episode.diagnostics
@@ -64,6 +74,10 @@ def execute_run(run: Run, experiment: str = "", compile_kernels: bool = False) -
     params = c.config.model_dump()
     row["engine_params"] = json.dumps(params, sort_keys=True)
     row |= {f"{c.engine}_{k}": v for k, v in params.items()}
+    if log:
+        from sharedtable.sim.steplog import PackedSteps
+
+        row[STEP_LOG_KEY] = PackedSteps.pack(engine.steps)
     return row
 
 
@@ -83,6 +97,7 @@ def run_experiment(
     executor: str = "process",
     scheduler: str | None = None,
     on_row: Callable[[dict], None] | None = None,
+    log_runs: frozenset = frozenset(),
 ) -> RunReport:
     """Run every run of ``exp`` whose row is not yet in ``out_dir`` (see the module docstring).
 
@@ -94,6 +109,9 @@ def run_experiment(
         executor: a registered executor (``process``, ``dask``).
         scheduler: an existing cluster's scheduler address (``dask``).
         on_row: called with each finished row as it arrives (before it is saved).
+        log_runs: ids of runs to play with a step log, if they are run now (the animated
+            runs: :func:`sharedtable.experiments.pictures.pictured_runs`); their logs are in
+            the report's ``step_logs``.
 
     Raises:
         SharedTableError: a results file in ``out_dir`` is corrupt, foreign or damaged; an
@@ -115,8 +133,11 @@ def run_experiment(
         runner = make_executor(executor, workers, scheduler)
         # Compiled kernels only where they pay for a process's set-up (same results either way).
         run_fn = functools.partial(
-            execute_run, compile_kernels=len(todo) >= kernels.MIN_RUNS_PER_PROCESS * workers
+            execute_run,
+            compile_kernels=len(todo) >= kernels.MIN_RUNS_PER_PROCESS * workers,
+            log_runs=frozenset(log_runs),
         )
+        step_logs: dict = {}
         pending: list[dict] = []
         executed = 0
         last_save = time.monotonic()
@@ -131,6 +152,8 @@ def run_experiment(
             with _progress(progress, len(todo)) as bar:
                 task = bar.add_task(f"{exp.name}: {len(todo)} runs", total=len(todo))
                 for row in runner.execute(run_fn, todo, exp.label) if todo else ():
+                    if STEP_LOG_KEY in row:
+                        step_logs[row["run_id"]] = row.pop(STEP_LOG_KEY)
                     pending.append(row)  # first: a failing on_row must not lose it
                     executed += 1
                     if on_row is not None:
@@ -160,7 +183,7 @@ def run_experiment(
     mine = full[full["run_id"].isin(order.keys())].copy()
     mine["_order"] = mine["run_id"].map(order)
     mine = mine.sort_values("_order").drop(columns="_order").reset_index(drop=True)
-    return RunReport(mine, executed, len(done), runner.workers, executor, len(full))
+    return RunReport(mine, executed, len(done), runner.workers, executor, len(full), step_logs)
 
 
 def _check_one_experiment(existing, exp: Experiment, out_dir: Path) -> None:
