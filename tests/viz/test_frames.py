@@ -150,3 +150,61 @@ def test_the_elbows_are_drawn_where_the_log_puts_them(fig2_episode, fig2_rendere
                 assert near(px[int(y), int(x)][None], palette.JOINT, 40).all(), (s["t"], o)
                 checked += 1
     assert checked >= 10
+
+
+class AggFrameRenderer(FrameRenderer):
+    """The frame renderer as it was before issue 28: the moving parts drawn with matplotlib's
+    Agg renderer (one compound path each), the reference of the OpenCV compositing."""
+
+    def _draw(self, polygons, face, alpha=1.0, edge=None, linewidth_pt=0.0, dashes=None):
+        from matplotlib.path import Path as MplPath
+        from matplotlib.transforms import IdentityTransform
+
+        def rgba(color):
+            return (*(c / 255 for c in palette.rgb(color)), 1.0)
+
+        verts, codes = [], []
+        for poly in polygons:
+            p = self.view.to_display(poly)
+            verts += [p, p[:1]]
+            codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(p) - 1) + [MplPath.CLOSEPOLY]
+        renderer = self._canvas.get_renderer()
+        gc = renderer.new_gc()
+        gc.set_antialiased(True)
+        gc.set_alpha(alpha)
+        gc.set_joinstyle("round")
+        gc.set_linewidth(linewidth_pt if edge else 0.0)
+        gc.set_foreground(rgba(edge or face or palette.TEXT), isRGBA=True)
+        if dashes:
+            gc.set_dashes(0, list(dashes))
+        path = MplPath(np.concatenate(verts), codes)
+        renderer.draw_path(gc, path, IdentityTransform(), rgba(face) if face else None)
+        gc.restore()
+
+
+def test_composited_frames_match_matplotlibs_drawing(fig2_episode, fig2_renderer):
+    """Issue 28: the moving parts composited with OpenCV give the picture matplotlib's Agg
+    renderer drew (mean difference under 1.5 of 255 levels, under 0.5 % of the pixels off by
+    more than a quarter of the range), with the arms at the same pixels."""
+    from sharedtable.viz.animation import frame_captions
+    from sharedtable.viz.arms import arm_color
+
+    lay, world = fig2_episode
+    r = fig2_renderer
+    agg = AggFrameRenderer(lay, r.stop_distance_m, r.resume_distance_m)
+    steps = world.steps
+    picks = list(range(0, len(steps), 25))
+    picks += [next(i for i, s in enumerate(steps) if s["stopped"])]  # the dashed outline
+    picks += [next(i for i, s in enumerate(steps) if s["robot_holds"] and s["human_holds"])]
+    caps = frame_captions(steps, picks, "fig2")
+    arms = 0
+    for i, cap in zip(picks, caps, strict=True):
+        new, old = rgb(r.frame(steps[i], cap)), rgb(agg.frame(steps[i], cap))
+        diff = np.abs(new - old).max(-1)
+        assert np.abs(new - old).mean() < 1.5, steps[i]["t"]
+        assert (diff > 64).mean() < 0.005, steps[i]["t"]
+        for owner in Owner:
+            a, b = near(new, arm_color(owner), 20), near(old, arm_color(owner), 20)
+            assert (a & b).sum() >= 0.95 * max(a.sum(), b.sum()), (steps[i]["t"], owner)
+            arms += a.sum()
+    assert len(picks) >= 10 and arms > 1000 * len(picks)

@@ -10,7 +10,6 @@ renderer of :mod:`sharedtable.viz.frames`); on the symbolic game, the board
 
 from __future__ import annotations
 
-import functools
 import os
 from typing import Any
 
@@ -76,6 +75,7 @@ def render_world(world, title: str = "") -> np.ndarray:
     from sharedtable.geometry import arm_clearance
     from sharedtable.sim.steplog import StepLog
     from sharedtable.viz.animation import step_caption
+    from sharedtable.viz.frames import cached_renderer
 
     rob, hum = world.agents[Owner.ROBOT], world.agents[Owner.HUMAN]
     log = StepLog()
@@ -83,16 +83,8 @@ def render_world(world, title: str = "") -> np.ndarray:
     log.record(world.turns, world.time_s, rob, hum, clearance_m, world.monitor, world.state)
     step = log.entries[0]
     c = world.config
-    renderer = _frame_renderer(world.layout, c.stop_distance_m, c.resume_distance_m)
+    renderer = cached_renderer(world.layout, c.stop_distance_m, c.resume_distance_m)
     return np.asarray(renderer.frame(step, step_caption(step, title)))
-
-
-@functools.lru_cache(maxsize=8)
-def _frame_renderer(layout, stop_distance_m: float, resume_distance_m: float):
-    """A frame renderer per layout and safety distances [m] (its grid is drawn once)."""
-    from sharedtable.viz.frames import FrameRenderer
-
-    return FrameRenderer(layout, stop_distance_m, resume_distance_m)
 
 
 def has_display() -> bool:

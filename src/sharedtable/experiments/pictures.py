@@ -5,9 +5,9 @@ the expensive part, so each one is keyed by a SHA-256 of everything that determi
 (:func:`animation_inputs`: the layout's content, the condition, the seed, the simulator's
 parameters, the package's version and code, and the rendering options) and skipped when
 its file already holds exactly that (:mod:`sharedtable.viz.cache`). The others are drawn in
-``jobs`` worker processes (:class:`Animations`), which ``reproduce`` starts as soon as its
-runs are done, so that they draw while it computes the summary and draws the plots. Progress
-goes to stderr.
+``jobs - 1`` worker processes (:class:`Animations`), which ``reproduce`` starts as soon as its
+runs are done, so that they draw while it computes the summary and draws the plots; then it
+draws those no worker has started. Progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -143,15 +143,16 @@ def pictured_runs(experiment: Experiment) -> frozenset[str]:
 
 
 class Animations:
-    """An experiment's animations, drawn in ``jobs`` worker processes from the moment this is
-    made, so that they draw while the caller does other work (``reproduce``: the summary's
-    statistics and the plots); with one job, in the calling process when :meth:`finish` is
-    called. A context manager: however it is left, its workers stop (:meth:`close`).
+    """An experiment's animations, drawn in ``jobs - 1`` worker processes from the moment this
+    is made, so that they draw while the caller does other work (``reproduce``: the summary's
+    statistics and the plots), and by the caller when it calls :meth:`finish` (those no
+    worker has started; all of them with one job). A context manager: however it is left,
+    its workers stop (:meth:`close`).
 
     Args:
         experiment: the experiment (its conditions and first seed).
         out_dir: the output folder (exists).
-        jobs: worker processes.
+        jobs: processes that draw, the caller's included.
         options: how animations are drawn (default :class:`AnimationOptions`).
         step_logs: the step logs the runs kept, by run id (``RunReport.step_logs``); an
             animation whose run is not among them simulates its episode again.
@@ -176,10 +177,11 @@ class Animations:
         keep = {animation_path(out, self.layouts[c.layout], c, opts.suffix) for c in shown}
         self.report.removed = _remove_other_animations(out, keep)
         self._pool, self._futures = None, []
-        workers = max(1, min(jobs, len(self.todo)))
-        if workers > 1:
+        # One core stays with the caller (the summary and the plots; then it helps here).
+        workers = min(jobs - 1, len(self.todo))
+        if workers >= 1:
             # Fork the workers before any progress thread exists, with what they use loaded
-            # once (matplotlib, the simulator).
+            # once (matplotlib; the simulator if an episode is simulated again).
             import matplotlib.backends.backend_agg  # noqa: F401
             import matplotlib.figure  # noqa: F401
 
@@ -194,17 +196,21 @@ class Animations:
             self._futures = [self._pool.submit(animate_condition, *job) for job in self.todo]
 
     def finish(self, bar, report: PicturesReport) -> None:
-        """Wait for the animations (or draw them here, with one job), advancing ``bar``, and
-        add what was done to ``report``."""
+        """Draw here the animations no worker has started (all of them with one job), from
+        the last one back, then wait for the workers' ones; advances ``bar`` and adds what
+        was done to ``report``."""
         report.cached += self.report.cached
         report.removed += self.report.removed
         kept = f", {len(self.report.cached)} unchanged" if self.report.cached else ""
         task = bar.add_task(f"animations ({len(self.todo)} to draw{kept})", total=len(self.todo))
-        if self._pool is None:
-            for job in self.todo:
-                report.written.append(animate_condition(*job))
-                bar.advance(task)
-        for fut in as_completed(self._futures):
+        here = list(self.todo)
+        if self._futures:
+            pairs = list(zip(self._futures, self.todo, strict=True))
+            here = [job for fut, job in reversed(pairs) if fut.cancel()]
+        for job in here:
+            report.written.append(animate_condition(*job))
+            bar.advance(task)
+        for fut in as_completed(f for f in self._futures if not f.cancelled()):
             report.written.append(fut.result())
             bar.advance(task)
 
@@ -242,7 +248,7 @@ def write_pictures(
         animations: write ``episode_<layout>_<robot>.gif``, one per condition, of the first
             seed; those whose inputs did not change are kept, those this module drew for
             conditions the experiment no longer has are removed.
-        jobs: worker processes for the animations.
+        jobs: processes that draw the animations (the caller's included).
         progress: show progress bars on stderr.
         options: how animations are drawn (default :class:`AnimationOptions`).
         started: the animations, if the caller started them already (:class:`Animations`;

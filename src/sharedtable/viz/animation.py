@@ -219,7 +219,7 @@ def animate_episode(
     """
     from sharedtable.sim.config import SimConfig
     from sharedtable.viz.encode import open_writer
-    from sharedtable.viz.frames import FrameRenderer
+    from sharedtable.viz.frames import cached_renderer
 
     path = check_animation_path(path)
     fps = check_fps(fps)
@@ -231,7 +231,7 @@ def animate_episode(
     indices = frame_indices(len(steps), stride)
     title = f"layout {layout.name!r}" if title is None else title
     captions = frame_captions(steps, indices, title)
-    renderer = FrameRenderer(layout, cfg.stop_distance_m, cfg.resume_distance_m, width_px)
+    renderer = cached_renderer(layout, cfg.stop_distance_m, cfg.resume_distance_m, width_px)
     hold = still(steps, indices, captions)
     picks = [k for k in palette_samples(captions) if not hold[k]]
     drawn = {k: renderer.frame(steps[indices[k]], captions[k]) for k in picks}

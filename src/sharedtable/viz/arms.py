@@ -44,14 +44,19 @@ def capsule_polygon(p0: Sequence[float], p1: Sequence[float], radius: float, n: 
     The polygon runs counter-clockwise (so that several capsules in one compound path fill
     their union with the non-zero winding rule).
     """
-    x0, y0 = float(p0[0]), float(p0[1])
-    x1, y1 = float(p1[0]), float(p1[1])
-    dx, dy = x1 - x0, y1 - y0
-    a = math.atan2(dy, dx) if math.hypot(dx, dy) > 1e-12 else 0.0
-    c, s = math.cos(a), math.sin(a)
+    return capsule_polygons((p0, p1), radius, n)[0]
+
+
+def capsule_polygons(points: Sequence[Sequence[float]], radius: float, n: int = 16) -> Any:
+    """:func:`capsule_polygon` of each link of the polyline ``points`` (k, 2) [m]: an array
+    (k - 1, 2 n + 2, 2) [m], computed at once."""
+    p = np.asarray(points, dtype=float)
+    d = p[1:] - p[:-1]
+    a = np.where(np.hypot(d[:, 0], d[:, 1]) > 1e-12, np.arctan2(d[:, 1], d[:, 0]), 0.0)
+    c, s = np.cos(a)[:, None], np.sin(a)[:, None]
     u = _half_circle(n)
     rot = radius * np.stack([c * u[:, 0] - s * u[:, 1], s * u[:, 0] + c * u[:, 1]], -1)
-    return np.concatenate([rot + (x1, y1), (x0, y0) - rot])
+    return np.concatenate([rot + p[1:, None], p[:-1, None] - rot], axis=1)
 
 
 def capsules_path(points: np.ndarray, radius: float) -> Any:
@@ -234,6 +239,7 @@ def draw_held_block(
 __all__ = [
     "arm_color",
     "capsule_polygon",
+    "capsule_polygons",
     "capsules_path",
     "draw_arm",
     "draw_held_block",

@@ -97,28 +97,22 @@ def draw_grid(
     Returns:
         The artists added.
     """
+    from matplotlib.collections import PatchCollection
     from matplotlib.patches import Rectangle
 
     c = geometry.cell_size
     rows, cols = state.rows, state.cols
-    out: list = []
+    cells, fills = [], []
     for r in range(rows):
         for k in range(cols):
             x, y = geometry.cell_xy(Cell(r, k))
-            fill = palette.ROBOT_ROW if r == state.robot_row else palette.TABLE
-            out.append(
-                ax.add_patch(
-                    Rectangle(
-                        (x - c / 2, y - c / 2),
-                        c,
-                        c,
-                        facecolor=fill,
-                        edgecolor=palette.GRID_LINE,
-                        linewidth=0.6,
-                        zorder=1,
-                    )
-                )
-            )
+            cells.append(Rectangle((x - c / 2, y - c / 2), c, c))
+            fills.append(palette.ROBOT_ROW if r == state.robot_row else palette.TABLE)
+    # One collection: as fast to add as one patch (a patch each costs ~0.7 ms in add_patch).
+    grid = PatchCollection(
+        cells, facecolors=fills, edgecolors=palette.GRID_LINE, linewidths=0.6, zorder=1
+    )
+    out: list = [ax.add_collection(grid)]
     small = 0.9 * fontsize
     text = {"ha": "center", "color": palette.LABEL, "zorder": 2}
     for n in range(1, len(geometry.slot_columns) + 1):

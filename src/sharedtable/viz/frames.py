@@ -5,19 +5,23 @@ grid spans the full width, and the caption sits in the free corners above and be
 (beside the arm bases). Arm parts beyond a base (an elbow swung behind it) are cut at the
 picture's edge. The size is a multiple of 16 pixels (video codecs want that).
 
-:class:`FrameRenderer` draws with matplotlib's Agg renderer and Pillow:
+:class:`FrameRenderer` draws with matplotlib's Agg renderer, OpenCV and Pillow:
 
 * once per episode: the grid, slots, destinations, labels, arm bases and their names (the
   *grid* layer);
 * once per distinct board state: the blocks on top of it (the *board* layer);
 * per frame: a copy of the board layer, the cell of a held block restored from the grid layer,
-  then the safety zone, the arms, the held blocks and the caption's boxes, drawn straight
-  with the Agg renderer (no artists), and the caption's text with Pillow.
+  then the moving parts composited onto it with OpenCV's anti-aliased rasteriser
+  (:mod:`sharedtable.viz.raster`): the safety zone (blended on its bounding box only), the
+  arms, the held blocks and the caption's boxes; the caption's text with Pillow (each string
+  rasterised once). That takes less time than matplotlib's Agg renderer for the same shapes
+  (the translucent zone above all; issue 28, docs/viz.md), in the same colours at the same
+  pixels (a test compares the two).
 
 So a frame is a pure function of one logged step (and the caption): two steps with the same
 state, joint angles and caption give identical pixels, and pixels away from the moving parts
-and the caption are the board layer's. matplotlib and Pillow are imported inside this module's
-functions only.
+and the caption are the board layer's. matplotlib, Pillow and OpenCV are imported inside this
+module's functions only.
 """
 
 from __future__ import annotations
@@ -33,13 +37,13 @@ import numpy as np
 from sharedtable.board import BoardState, Owner
 from sharedtable.errors import SharedTableError
 from sharedtable.viz import palette
+from sharedtable.viz.raster import DPI  # [px / in] of the Agg canvas (font sizes in points)
 
 if TYPE_CHECKING:  # pragma: no cover
     from PIL import Image
 
     from sharedtable.layout import Layout
 
-DPI = 100.0  # [px / in] of the Agg canvas (font sizes in points follow from it)
 BEHIND_BASE_M = 0.03  # [m] shown beyond each arm base
 SIZE_MULTIPLE = 16  # [px] width and height are multiples of this (video macro blocks)
 MIN_WIDTH_PX = 320  # narrower, a block's outline would reach into the next cell
@@ -148,11 +152,6 @@ def paste_text(
 def _text_width(text: str, bold: bool, size_px: int) -> int:
     """[px] advance width of ``text``."""
     return math.ceil(_font(bold, size_px).getlength(text))
-
-
-def _rgba(color: str, alpha: float = 1.0) -> tuple[float, float, float, float]:
-    r, g, b = palette.rgb(color)
-    return (r / 255, g / 255, b / 255, alpha)
 
 
 @dataclass(frozen=True)
@@ -293,38 +292,30 @@ class FrameRenderer:
         linewidth_pt: float = 0.0,
         dashes: tuple[float, ...] | None = None,
     ) -> None:
-        """Fill (and/or stroke) closed ``polygons`` [m] as one compound path."""
-        from matplotlib.path import Path as MplPath
-        from matplotlib.transforms import IdentityTransform
+        """Fill (and/or outline, ``linewidth_pt`` wide, dashed by ``dashes`` [pt]) the union
+        of closed ``polygons`` [m] (:func:`sharedtable.viz.raster.draw_polygons`)."""
+        from sharedtable.viz.raster import PX_PER_PT, draw_polygons, fixed_point
 
-        verts, codes = [], []
-        for poly in polygons:
-            p = self.view.to_display(poly)
-            verts += [p, p[:1]]
-            codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(p) - 1) + [MplPath.CLOSEPOLY]
-        gc = self._renderer.new_gc()
-        gc.set_antialiased(True)
-        gc.set_alpha(alpha)
-        gc.set_joinstyle("round")
-        gc.set_linewidth(linewidth_pt if edge else 0.0)
-        gc.set_foreground(_rgba(edge or face or palette.TEXT), isRGBA=True)
-        if dashes:
-            gc.set_dashes(0, list(dashes))
-        rgb_face = _rgba(face) if face else None
-        self._renderer.draw_path(
-            gc, MplPath(np.concatenate(verts), codes), IdentityTransform(), rgb_face
+        v = self.view
+        image = [np.stack([p[:, 0] - v.x0, v.y1 - p[:, 1]], -1) * v.scale for p in polygons]
+        draw_polygons(
+            self._buf,
+            [fixed_point(p) for p in image],
+            face,
+            alpha,
+            edge,
+            linewidth_pt * PX_PER_PT,
+            tuple(d * PX_PER_PT for d in dashes) if dashes else None,
         )
-        gc.restore()
 
     def _points(self, owner: Owner, q: Sequence[float]) -> tuple:
         """The arm's base, elbow and hand [m] at ``q`` (the scalar FK, once per frame)."""
         return self.geometry.arm(owner).points(float(q[0]), float(q[1]))
 
     def _capsules(self, owner: Owner, pts: Sequence, grow_m: float = 0.0) -> list[np.ndarray]:
-        from sharedtable.viz.arms import capsule_polygon
+        from sharedtable.viz.arms import capsule_polygons
 
-        r = self.geometry.arm(owner).radius + grow_m
-        return [capsule_polygon(pts[i], pts[i + 1], r) for i in range(2)]
+        return capsule_polygons(pts, self.geometry.arm(owner).radius + grow_m)
 
     def _square(self, xy: Sequence[float], side_m: float) -> np.ndarray:
         x, y, h = float(xy[0]), float(xy[1]), side_m / 2
@@ -404,6 +395,19 @@ class FrameRenderer:
         return im
 
 
+@lru_cache(maxsize=4)
+def cached_renderer(
+    layout: Layout,
+    stop_distance_m: float,
+    resume_distance_m: float | None = None,
+    width_px: int = 480,
+) -> FrameRenderer:
+    """A :class:`FrameRenderer` kept for the process, per layout, safety distances [m] and
+    width [px]: the animations of two conditions on one layout draw its board once (a frame
+    does not depend on the frames drawn before it)."""
+    return FrameRenderer(layout, stop_distance_m, resume_distance_m, width_px)
+
+
 CaptionBox = tuple[tuple[int, int, int, int], tuple[int, int], list]
 
 
@@ -443,11 +447,13 @@ def caption_boxes(caption: Caption, size: tuple[int, int], text_px: int) -> list
 def shade_caption(buf: np.ndarray, boxes: list[CaptionBox], stop: bool) -> None:
     """Shade the caption's boxes into ``buf`` (height, width, 3 or 4) uint8, in place, and a
     red border around it for a ``stop``."""
+    import cv2
+
+    a = palette.CAPTION_BOX_ALPHA
+    box = (*palette.rgb(palette.CAPTION_BOX), 255)[: buf.shape[2]]  # alpha stays opaque
     for (x0, y0, x1, y1), _, _ in boxes:
-        region = buf[y0:y1, x0:x1, :3]
-        a = palette.CAPTION_BOX_ALPHA
-        box = np.asarray(palette.rgb(palette.CAPTION_BOX), dtype=float)
-        region[...] = (region * (1 - a) + box * a + 0.5).astype(np.uint8)
+        region = buf[y0:y1, x0:x1]
+        region[...] = cv2.addWeighted(region, 1.0 - a, np.full_like(region, box), a, 0.0)
     if stop:
         red, b = palette.rgb(palette.ZONE_STOPPED), STOP_BORDER_PX
         for edge in (np.s_[:b], np.s_[-b:]):
@@ -467,6 +473,7 @@ __all__ = [
     "Caption",
     "FrameRenderer",
     "FrameView",
+    "cached_renderer",
     "caption_boxes",
     "frame_view",
     "shade_caption",
