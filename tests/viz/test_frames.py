@@ -152,9 +152,26 @@ def test_the_elbows_are_drawn_where_the_log_puts_them(fig2_episode, fig2_rendere
     assert checked >= 10
 
 
+def grown(mask, px=2):
+    """``mask`` grown by ``px`` pixels (a square neighbourhood)."""
+    out = mask.copy()
+    for dy in range(-px, px + 1):
+        for dx in range(-px, px + 1):
+            out |= np.roll(np.roll(mask, dy, 0), dx, 1)
+    return out
+
+
 class AggFrameRenderer(FrameRenderer):
-    """The frame renderer as it was before issue 28: the moving parts drawn with matplotlib's
-    Agg renderer (one compound path each), the reference of the OpenCV compositing."""
+    """The frame renderer as it was before issue 28, the reference of the OpenCV compositing:
+    every shape drawn with matplotlib's Agg renderer (one compound path each), the blocks as
+    the board picture draws them (:func:`sharedtable.viz.board.draw_block`)."""
+
+    def _draw_block(self, xy, block):
+        from sharedtable.viz.board import draw_block
+
+        for a in draw_block(self._ax, xy, block, self.geometry.cell_size, fontsize=self.fontsize):
+            a.draw(self._canvas.get_renderer())
+            a.remove()
 
     def _draw(self, polygons, face, alpha=1.0, edge=None, linewidth_pt=0.0, dashes=None):
         from matplotlib.path import Path as MplPath
@@ -183,9 +200,11 @@ class AggFrameRenderer(FrameRenderer):
 
 
 def test_composited_frames_match_matplotlibs_drawing(fig2_episode, fig2_renderer):
-    """Issue 28: the moving parts composited with OpenCV give the picture matplotlib's Agg
-    renderer drew (mean difference under 1.5 of 255 levels, under 0.5 % of the pixels off by
-    more than a quarter of the range), with the arms at the same pixels."""
+    """Issue 28: the blocks and moving parts composited with OpenCV (and the block ids with
+    Pillow) give the picture matplotlib's Agg renderer drew: a mean difference under 2 of 255
+    levels, under 1.5 % of the pixels off by more than a quarter of the range (edges a pixel
+    apart, the ids' glyphs), the arms at the same pixels (95 % of them) and the block pixels
+    within 2 px of the other picture's (99 %; the ids' glyphs are Pillow's, not Agg's)."""
     from sharedtable.viz.animation import frame_captions
     from sharedtable.viz.arms import arm_color
 
@@ -201,8 +220,12 @@ def test_composited_frames_match_matplotlibs_drawing(fig2_episode, fig2_renderer
     for i, cap in zip(picks, caps, strict=True):
         new, old = rgb(r.frame(steps[i], cap)), rgb(agg.frame(steps[i], cap))
         diff = np.abs(new - old).max(-1)
-        assert np.abs(new - old).mean() < 1.5, steps[i]["t"]
-        assert (diff > 64).mean() < 0.005, steps[i]["t"]
+        assert np.abs(new - old).mean() < 2.0, steps[i]["t"]
+        assert (diff > 64).mean() < 0.015, steps[i]["t"]
+        for color in (palette.ROBOT_BLOCK, palette.HUMAN_BLOCK):  # (not the zone's red)
+            a, b = near(new, color, 8), near(old, color, 8)
+            stray = (a & ~grown(b)).sum() + (b & ~grown(a)).sum()  # an edge pixel or two
+            assert a.sum() > 0.8 * b.sum() and stray <= 0.01 * b.sum(), (steps[i]["t"], color)
         for owner in Owner:
             a, b = near(new, arm_color(owner), 20), near(old, arm_color(owner), 20)
             assert (a & b).sum() >= 0.95 * max(a.sum(), b.sum()), (steps[i]["t"], owner)

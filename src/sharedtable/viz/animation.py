@@ -218,8 +218,8 @@ def animate_episode(
         SharedTableError: empty log, bad suffix, video without imageio-ffmpeg, bad stride or fps.
     """
     from sharedtable.sim.config import SimConfig
-    from sharedtable.viz.encode import open_writer
     from sharedtable.viz.frames import cached_renderer
+    from sharedtable.viz.raster import one_thread
 
     path = check_animation_path(path)
     fps = check_fps(fps)
@@ -232,6 +232,14 @@ def animate_episode(
     title = f"layout {layout.name!r}" if title is None else title
     captions = frame_captions(steps, indices, title)
     renderer = cached_renderer(layout, cfg.stop_distance_m, cfg.resume_distance_m, width_px)
+    with one_thread():
+        return _write(renderer, steps, indices, captions, path, fps, progress)
+
+
+def _write(renderer, steps, indices, captions, path, fps, progress) -> Path:
+    """Draw and write the frames of ``steps[indices]`` (see :func:`animate_episode`)."""
+    from sharedtable.viz.encode import open_writer
+
     hold = still(steps, indices, captions)
     picks = [k for k in palette_samples(captions) if not hold[k]]
     drawn = {k: renderer.frame(steps[indices[k]], captions[k]) for k in picks}

@@ -9,7 +9,8 @@ picture's edge. The size is a multiple of 16 pixels (video codecs want that).
 
 * once per episode: the grid, slots, destinations, labels, arm bases and their names (the
   *grid* layer);
-* once per distinct board state: the blocks on top of it (the *board* layer);
+* once per distinct board state: the blocks on top of it (the *board* layer), each a square
+  on whole pixels (as matplotlib snaps the board picture's) and its id with Pillow;
 * per frame: a copy of the board layer, the cell of a held block restored from the grid layer,
   then the moving parts composited onto it with OpenCV's anti-aliased rasteriser
   (:mod:`sharedtable.viz.raster`): the safety zone (blended on its bounding box only), the
@@ -34,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sharedtable.board import BoardState, Owner
+from sharedtable.board import Block, BoardState, Owner
 from sharedtable.errors import SharedTableError
 from sharedtable.viz import palette
 from sharedtable.viz.raster import DPI  # [px / in] of the Agg canvas (font sizes in points)
@@ -50,6 +51,7 @@ MIN_WIDTH_PX = 320  # narrower, a block's outline would reach into the next cell
 CAPTION_PAD_PX = 4
 DASHES = (3.0, 2.0)  # [pt] the resume outline's dash pattern
 STOP_BORDER_PX = 3
+BLOCK_EDGE_PT, PLACED_EDGE_PT = 0.7, 1.6  # [pt] a block's outline (viz.board.block_patch)
 
 
 @dataclass(frozen=True)
@@ -148,6 +150,36 @@ def paste_text(
     im.paste(palette.rgb(color), (round(xy[0]) + dx, round(xy[1]) + dy), mask)
 
 
+def _snap(v: float) -> int:
+    """``v`` [px] rounded half up, as matplotlib's Agg renderer snaps a vertex."""
+    return math.floor(v + 0.5)
+
+
+def blend_text(
+    buf: np.ndarray,
+    xy: tuple[float, float],
+    text: str,
+    color: str,
+    size_px: int,
+    bold: bool = False,
+    anchor: str = "la",
+) -> None:
+    """:func:`paste_text` onto an (H, W, 3 or 4) uint8 raster ``buf``, in place (cut at its
+    edges)."""
+    mask, (dx, dy) = _text_mask(text, bold, size_px, anchor)
+    x0, y0 = round(xy[0]) + dx, round(xy[1]) + dy
+    cover = np.asarray(mask, dtype=np.float32) / 255.0
+    h, w = buf.shape[:2]
+    ys = slice(max(0, -y0), min(cover.shape[0], h - y0))
+    xs = slice(max(0, -x0), min(cover.shape[1], w - x0))
+    if ys.start >= ys.stop or xs.start >= xs.stop:
+        return
+    cover = cover[ys, xs, None]
+    region = buf[y0 + ys.start : y0 + ys.stop, x0 + xs.start : x0 + xs.stop, :3]
+    ink = np.asarray(palette.rgb(color), dtype=np.float32)
+    region[...] = (region + (ink - region) * cover + 0.5).astype(np.uint8)
+
+
 @lru_cache(maxsize=1024)
 def _text_width(text: str, bold: bool, size_px: int) -> int:
     """[px] advance width of ``text``."""
@@ -205,7 +237,8 @@ class FrameRenderer:
         g = self.geometry
         self.cell_px = g.cell_size * v.scale
         self.fontsize = label_fontsize(self.cell_px, DPI)  # [pt] block ids
-        self.text_px = max(11, round(self.fontsize * DPI / 72))  # [px] caption and held ids
+        self.block_text_px = round(self.fontsize * DPI / 72)  # [px] block ids
+        self.text_px = max(11, self.block_text_px)  # [px] the caption
         fig = Figure(figsize=(v.width_px / DPI, v.height_px / DPI), dpi=DPI)
         self._canvas = FigureCanvasAgg(fig)
         fig.patch.set_facecolor(palette.BACKGROUND)
@@ -248,8 +281,6 @@ class FrameRenderer:
         layer = self._layers.get(state)
         if layer is not None:
             return layer
-        from sharedtable.viz.board import draw_block
-
         g = self.geometry
         if self._last is None:
             self._buf[...] = self.grid_layer
@@ -266,10 +297,7 @@ class FrameRenderer:
             rows, cols = self._cell_slice(g.location_xy(b.location))
             self._buf[rows, cols] = self.grid_layer[rows, cols]
         for b in new:
-            xy = g.location_xy(b.location)
-            for a in draw_block(self._ax, xy, b, g.cell_size, fontsize=self.fontsize):
-                a.draw(self._renderer)
-                a.remove()
+            self._draw_block(g.location_xy(b.location), b)
         layer = self._layers[state] = self._buf.copy()
         self._last = (state, layer)
         return layer
@@ -291,21 +319,24 @@ class FrameRenderer:
         edge: str | None = None,
         linewidth_pt: float = 0.0,
         dashes: tuple[float, ...] | None = None,
+        snap: bool = False,
     ) -> None:
         """Fill (and/or outline, ``linewidth_pt`` wide, dashed by ``dashes`` [pt]) the union
-        of closed ``polygons`` [m] (:func:`sharedtable.viz.raster.draw_polygons`)."""
+        of closed ``polygons`` [m] (:func:`sharedtable.viz.raster.draw_polygons`; ``snap``:
+        their corners on pixel centres)."""
         from sharedtable.viz.raster import PX_PER_PT, draw_polygons, fixed_point
 
         v = self.view
         image = [np.stack([p[:, 0] - v.x0, v.y1 - p[:, 1]], -1) * v.scale for p in polygons]
         draw_polygons(
             self._buf,
-            [fixed_point(p) for p in image],
+            [fixed_point(p, snap) for p in image],
             face,
             alpha,
             edge,
             linewidth_pt * PX_PER_PT,
             tuple(d * PX_PER_PT for d in dashes) if dashes else None,
+            antialiased=not snap,
         )
 
     def _points(self, owner: Owner, q: Sequence[float]) -> tuple:
@@ -324,6 +355,26 @@ class FrameRenderer:
     def _circle(self, xy: Sequence[float], r_m: float, n: int = 12) -> np.ndarray:
         cos, sin = _unit_circle(n)
         return np.stack([xy[0] + r_m * cos, xy[1] + r_m * sin], -1)
+
+    def _draw_block(self, xy: Sequence[float], block: Block) -> None:
+        """A block centred at ``xy`` [m] (in its cell or at a hand) and its id: the square of
+        :func:`sharedtable.viz.board.block_patch` with its outline (thicker when the block is
+        placed) on whole pixels, as matplotlib snaps it."""
+        from sharedtable.viz.board import BLOCK_FRACTION, block_color, block_text_color
+
+        cx, cy = self.view.to_image(xy)
+        half = BLOCK_FRACTION * self.cell_px / 2
+        line = max(1, round((PLACED_EDGE_PT if block.placed else BLOCK_EDGE_PT) * DPI / 72))
+        # matplotlib's snapping: corners to the nearest pixel centre (odd widths) or corner
+        x0, x1 = _snap(cx - half) - line // 2, _snap(cx + half) + (line + 1) // 2
+        y0, y1 = _snap(cy - half) - line // 2, _snap(cy + half) + (line + 1) // 2
+        x0, y0 = max(0, x0), max(0, y0)
+        outer = np.s_[y0 : max(y0, y1), x0 : max(x0, x1), :3]
+        inner = np.s_[y0 + line : max(y0, y1 - line), x0 + line : max(x0, x1 - line), :3]
+        self._buf[outer] = palette.rgb(palette.BLOCK_EDGE)
+        self._buf[inner] = palette.rgb(block_color(block.owner))
+        ink = block_text_color(block.owner)
+        blend_text(self._buf, (cx, cy), block.id, ink, self.block_text_px, True, "mm")
 
     def _draw_arm(self, owner: Owner, q: Sequence[float]) -> None:
         from sharedtable.viz.arms import arm_color
@@ -345,7 +396,6 @@ class FrameRenderer:
         from PIL import Image
 
         from sharedtable.viz.arms import zone_alpha, zone_color
-        from sharedtable.viz.board import BLOCK_FRACTION, block_color, block_text_color
 
         g = self.geometry
         state: BoardState = step["state"]
@@ -371,26 +421,15 @@ class FrameRenderer:
                 linewidth_pt=0.7,
                 dashes=DASHES,
             )
-        labels = []
         for owner in (Owner.HUMAN, Owner.ROBOT):
             self._draw_arm(owner, q[owner])
             if held[owner] is not None:
-                block = state.block(held[owner])
-                hand = self._points(owner, q[owner])[2]
-                self._draw(
-                    [self._square(hand, BLOCK_FRACTION * g.cell_size)],
-                    block_color(block.owner),
-                    edge=palette.BLOCK_EDGE,
-                    linewidth_pt=0.7,
-                )
-                labels.append((hand, block.id, block_text_color(block.owner)))
+                self._draw_block(self._points(owner, q[owner])[2], state.block(held[owner]))
         caption = caption or Caption()
         size = (self.view.width_px, self.view.height_px)
         boxes = caption_boxes(caption, size, self.text_px)
         shade_caption(self._buf, boxes, caption.stop)
         im = Image.frombytes("RGB", size, self._buf, "raw", "RGBX")  # drops alpha, copies
-        for hand, text, color in labels:
-            paste_text(im, self.view.to_image(hand), text, color, self.text_px, True, "mm")
         write_caption(im, boxes, self.text_px)
         return im
 

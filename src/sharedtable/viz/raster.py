@@ -10,8 +10,9 @@ their union once, with no darker overlap. OpenCV is imported inside the function
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 
@@ -22,10 +23,29 @@ DPI = 100.0  # [px / in] of the pictures (sharedtable.viz.frames.DPI)
 PX_PER_PT = DPI / 72  # [px / pt] line widths and dashes are given in points
 
 
-def fixed_point(xy_px: np.ndarray) -> np.ndarray:
+@contextlib.contextmanager
+def one_thread() -> Iterator[None]:
+    """OpenCV on the calling thread only, inside the block (its thread pool costs more CPU
+    than it saves on a frame's small regions; the animations of an experiment run in
+    parallel processes instead)."""
+    import cv2
+
+    before = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(before)
+
+
+def fixed_point(xy_px: np.ndarray, snap: bool = False) -> np.ndarray:
     """(n, 2) int32 OpenCV fixed-point coordinates of image points ``xy_px`` [px] (origin at
-    the top left corner of the top left pixel)."""
-    return np.rint((np.asarray(xy_px, dtype=float) - 0.5) * (1 << SHIFT)).astype(np.int32)
+    the top left corner of the top left pixel); ``snap`` moves each to the nearest pixel
+    centre (as matplotlib snaps a rectangle: its outline then lies on whole pixels, crisp)."""
+    xy = np.asarray(xy_px, dtype=float) - 0.5
+    if snap:
+        xy = np.rint(xy)
+    return np.rint(xy * (1 << SHIFT)).astype(np.int32)
 
 
 def draw_polygons(
@@ -36,6 +56,7 @@ def draw_polygons(
     edge: str | None = None,
     line_px: float = 0.0,
     dashes_px: tuple[float, float] | None = None,
+    antialiased: bool = True,
 ) -> None:
     """Draw closed ``polygons`` (fixed point) onto ``buf`` (H, W, 4) uint8 RGBA, in place.
 
@@ -47,8 +68,12 @@ def draw_polygons(
         edge: outline colour, or None.
         line_px: outline width [px] (OpenCV draws whole pixels: at least 1).
         dashes_px: ``(on, off)`` [px] of a dashed outline, from each polygon's first point.
+        antialiased: False for shapes snapped to whole pixels (crisp, as matplotlib draws a
+            snapped rectangle).
     """
     import cv2
+
+    kind = cv2.LINE_AA if antialiased else cv2.LINE_8
 
     if alpha < 1.0:
         x0, y0, x1, y1 = _bounds(polygons, buf.shape, line_px)
@@ -62,11 +87,11 @@ def draw_polygons(
     if face is not None:
         color = _cv_color(face)
         for p in polygons:  # one by one: a compound fill would leave their overlap empty
-            cv2.fillPoly(target, [p], color, cv2.LINE_AA, SHIFT)
+            cv2.fillPoly(target, [p], color, kind, SHIFT)
     if edge is not None and line_px > 0:
         lines = polygons if not dashes_px else [d for p in polygons for d in dashed(p, dashes_px)]
         width = max(1, round(line_px))
-        cv2.polylines(target, lines, not dashes_px, _cv_color(edge), width, cv2.LINE_AA, SHIFT)
+        cv2.polylines(target, lines, not dashes_px, _cv_color(edge), width, kind, SHIFT)
     if alpha < 1.0:
         cv2.addWeighted(target, alpha, region, 1.0 - alpha, 0.0, dst=target)
         region[...] = target
@@ -103,4 +128,4 @@ def _bounds(polygons: Sequence[np.ndarray], shape: tuple, line_px: float) -> tup
     return int(x0), int(y0), int(min(x1, shape[1])), int(min(y1, shape[0]))
 
 
-__all__ = ["DPI", "PX_PER_PT", "SHIFT", "dashed", "draw_polygons", "fixed_point"]
+__all__ = ["DPI", "PX_PER_PT", "SHIFT", "dashed", "draw_polygons", "fixed_point", "one_thread"]
