@@ -231,3 +231,19 @@ def test_composited_frames_match_matplotlibs_drawing(fig2_episode, fig2_renderer
             assert (a & b).sum() >= 0.95 * max(a.sum(), b.sum()), (steps[i]["t"], owner)
             arms += a.sum()
     assert len(picks) >= 10 and arms > 1000 * len(picks)
+
+
+def test_digits_are_tabular_so_a_caption_is_measured_by_its_pattern(fig2_episode):
+    """The caption boxes' widths come from the string with its digits as 0 (cached): exact
+    only while every digit has one advance width in the caption's font."""
+    from sharedtable.viz.animation import frame_captions
+    from sharedtable.viz.frames import _font
+
+    _, world = fig2_episode
+    for bold in (False, True):
+        font = _font(bold, 11)
+        assert len({font.getlength(d) for d in "0123456789"}) == 1
+        caps = frame_captions(world.steps, range(0, len(world.steps), 7), "fig2")
+        for line in {t for c in caps for t in c.top_left + c.top_right + c.bottom_left}:
+            zeros = "".join("0" if ch.isdigit() else ch for ch in line)
+            assert font.getlength(line) == font.getlength(zeros), line

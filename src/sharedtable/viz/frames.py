@@ -28,6 +28,7 @@ module's functions only.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -180,9 +181,17 @@ def blend_text(
     region[...] = (region + (ink - region) * cover + 0.5).astype(np.uint8)
 
 
-@lru_cache(maxsize=1024)
 def _text_width(text: str, bold: bool, size_px: int) -> int:
-    """[px] advance width of ``text``."""
+    """[px] advance width of ``text``. DejaVu Sans's digits all have one width (tabular), so
+    a clock or a counter is measured once per pattern of digits."""
+    return _pattern_width(_DIGITS.sub("0", text), bold, size_px)
+
+
+_DIGITS = re.compile(r"[0-9]")
+
+
+@lru_cache(maxsize=1024)
+def _pattern_width(text: str, bold: bool, size_px: int) -> int:
     return math.ceil(_font(bold, size_px).getlength(text))
 
 
@@ -200,10 +209,10 @@ class Caption:
 
 
 @lru_cache(maxsize=4)
-def _unit_circle(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The cosines and sines of ``n`` angles evenly around the circle."""
+def _unit_circle(n: int) -> np.ndarray:
+    """(n, 2): ``n`` points evenly around the unit circle."""
     t = np.linspace(0, 2 * math.pi, n, endpoint=False)
-    return np.cos(t), np.sin(t)
+    return np.stack([np.cos(t), np.sin(t)], -1)
 
 
 class FrameRenderer:
@@ -327,7 +336,8 @@ class FrameRenderer:
         from sharedtable.viz.raster import PX_PER_PT, draw_polygons, fixed_point
 
         v = self.view
-        image = [np.stack([p[:, 0] - v.x0, v.y1 - p[:, 1]], -1) * v.scale for p in polygons]
+        origin, flip = (v.x0, v.y1), (v.scale, -v.scale)  # table [m] to image [px]
+        image = [(p - origin) * flip for p in polygons]
         draw_polygons(
             self._buf,
             [fixed_point(p, snap) for p in image],
@@ -348,13 +358,8 @@ class FrameRenderer:
 
         return capsule_polygons(pts, self.geometry.arm(owner).radius + grow_m)
 
-    def _square(self, xy: Sequence[float], side_m: float) -> np.ndarray:
-        x, y, h = float(xy[0]), float(xy[1]), side_m / 2
-        return np.array([(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)])
-
     def _circle(self, xy: Sequence[float], r_m: float, n: int = 12) -> np.ndarray:
-        cos, sin = _unit_circle(n)
-        return np.stack([xy[0] + r_m * cos, xy[1] + r_m * sin], -1)
+        return np.asarray(xy) + r_m * _unit_circle(n)
 
     def _draw_block(self, xy: Sequence[float], block: Block) -> None:
         """A block centred at ``xy`` [m] (in its cell or at a hand) and its id: the square of
@@ -483,16 +488,22 @@ def caption_boxes(caption: Caption, size: tuple[int, int], text_px: int) -> list
     return out
 
 
+@lru_cache(maxsize=4)
+def _filled(shape: tuple[int, ...], color: str) -> np.ndarray:
+    """A uint8 raster of ``shape`` (H, W, 3 or 4) all ``color`` (opaque)."""
+    return np.full(shape, (*palette.rgb(color), 255)[: shape[2]], dtype=np.uint8)
+
+
 def shade_caption(buf: np.ndarray, boxes: list[CaptionBox], stop: bool) -> None:
     """Shade the caption's boxes into ``buf`` (height, width, 3 or 4) uint8, in place, and a
     red border around it for a ``stop``."""
     import cv2
 
     a = palette.CAPTION_BOX_ALPHA
-    box = (*palette.rgb(palette.CAPTION_BOX), 255)[: buf.shape[2]]  # alpha stays opaque
+    box = _filled(buf.shape, palette.CAPTION_BOX)
     for (x0, y0, x1, y1), _, _ in boxes:
         region = buf[y0:y1, x0:x1]
-        region[...] = cv2.addWeighted(region, 1.0 - a, np.full_like(region, box), a, 0.0)
+        region[...] = cv2.addWeighted(region, 1.0 - a, box[y0:y1, x0:x1], a, 0.0)
     if stop:
         red, b = palette.rgb(palette.ZONE_STOPPED), STOP_BORDER_PX
         for edge in (np.s_[:b], np.s_[-b:]):
