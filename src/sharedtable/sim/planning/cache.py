@@ -54,6 +54,10 @@ class LruCache(Generic[V]):
         self._data.clear()
         self.hits = self.misses = 0
 
+    def __contains__(self, key: Hashable) -> bool:
+        """Is ``key`` cached (neither a hit nor a miss, nor made recent)?"""
+        return key in self._data
+
     def __len__(self) -> int:
         return len(self._data)
 

@@ -25,7 +25,8 @@ from sharedtable import kernels
 from sharedtable.sim.planning import PlanResult, dense, search
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import StateChecker, segment_valid
-from sharedtable.sim.planning.maps import GridMap, grid_map
+from sharedtable.sim.planning.grid import ConfigGrid, config_grid
+from sharedtable.sim.planning.maps import GridMap, grid_map, has_grid_map, rows_apart
 from sharedtable.sim.planning.search import move_table
 
 
@@ -136,12 +137,19 @@ class ExactGridPlanner:
 
     # ----------------------------------------------------------------- steps
     def _grid_path(self, start, goal, checker) -> np.ndarray | None:
-        gm = grid_map(checker.key, self.grid)
-        grid = gm.grid
         # Virtual start and goal nodes, linked to free grid nodes they see directly. Those lie
         # among the free nodes near each end: if no two of these share a component, or no two
-        # visible ones do, the search could not reach the goal.
+        # visible ones do, the search could not reach the goal. The first test is answered
+        # without the map where a wholly blocked row separates the two ends (most queries
+        # without a path are so: a blocked human's retries).
         ends = (start, goal)
+        key = checker.key
+        if not has_grid_map(key, self.grid):
+            grid = config_grid(tuple(map(tuple, checker.arm.limits)), self.grid)
+            if rows_apart(key, self.grid, *(self._close(q, grid, checker) for q in ends)):
+                return None
+        gm = grid_map(key, self.grid)
+        grid = gm.grid
         close = [self._close_free(q, gm, checker) for q in ends]
         if not (close[0].size and close[1].size and gm.connected(*close)):
             return None
@@ -180,11 +188,15 @@ class ExactGridPlanner:
                 chain = chain[:k] + detour + chain[k + 2 :]
         return None
 
-    def _close_free(self, q, gm: GridMap, checker) -> np.ndarray:
-        """Free grid nodes within two cells of ``q`` (max-norm)."""
+    def _close(self, q, grid: ConfigGrid, checker) -> np.ndarray:
+        """Grid nodes (increasing) within two cells of ``q`` (max-norm)."""
         lim = checker.arm.limits
         cell = (lim[:, 1] - lim[:, 0]) / (self.grid - 1)
-        near = gm.grid.near(q, 2.01 * cell)
+        return grid.near(q, 2.01 * cell)
+
+    def _close_free(self, q, gm: GridMap, checker) -> np.ndarray:
+        """Free grid nodes within two cells of ``q`` (max-norm)."""
+        near = self._close(q, gm.grid, checker)
         return near[gm.free[near]]
 
     def _visible(self, q, cand, gm: GridMap, checker) -> np.ndarray:

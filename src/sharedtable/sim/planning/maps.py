@@ -96,6 +96,11 @@ class PoseDistances:
             p0, d1, a, self._obstacle, out,
         )  # fmt: skip
 
+    def blocked_rows(self, margin: float) -> np.ndarray:
+        """Mask (n,) of the rows whose link 1 is not clear by ``margin`` [m]: every node of
+        such a row is blocked (the rule of :meth:`free`)."""
+        return ~(self.link1 - self._radii >= margin)
+
     def lower(self) -> np.ndarray:
         """(n*n,) lower bounds [m] of the node distances, within round-off of them in the rows
         computed so far (elsewhere the elbow bound stands for link 2)."""
@@ -211,6 +216,26 @@ def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, ob
 kernels.register(globals(), ("and_free_nodes",))
 
 
+def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray) -> bool:
+    """Does a blocked row of the constraints ``key`` on the ``n`` grid lie between every node
+    of ``a`` and every node of ``b`` (outside the blocked rows)? Then no free node of ``a``
+    shares a component with one of ``b`` (:meth:`GridMap.connected` is False), without the
+    map: a row whose link 1 is not clear (:meth:`PoseDistances.blocked_rows`) is a wall
+    across the grid, which no 4-connected path of free nodes crosses. (A blocked human's
+    retries are mostly such queries: the robot's arm cuts the human's free space in two.)"""
+    blocked = np.zeros(n, dtype=bool)
+    for arm, other, q_other, margin in key:
+        blocked |= pose_distances(arm, other, q_other, n).blocked_rows(margin)
+    between = np.cumsum(blocked)  # rows between the same two walls share a number
+    sides = [between[r[~blocked[r]]] for r in (a // n, b // n)]
+    return not np.intersect1d(*sides).size
+
+
 def grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
     """The :class:`GridMap` of the constraints ``key`` (a checker's ``key``), cached."""
     return _MAPS.get((key, n), lambda: _compute_grid_map(key, n))
+
+
+def has_grid_map(key: tuple[Constraint, ...], n: int) -> bool:
+    """Is the :class:`GridMap` of ``key`` on the ``n`` grid cached?"""
+    return (key, n) in _MAPS
