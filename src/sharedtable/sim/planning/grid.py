@@ -9,6 +9,7 @@ same 16 moves from each node.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,9 +60,24 @@ class ConfigGrid:
 
     def near(self, q: np.ndarray, reach: np.ndarray) -> np.ndarray:
         """The nodes (increasing) within ``reach`` (2,) [rad] of ``q`` along each joint."""
-        i = np.flatnonzero(np.abs(self.axes[0] - q[0]) <= reach[0])
-        j = np.flatnonzero(np.abs(self.axes[1] - q[1]) <= reach[1])
-        return (i[:, None] * self.n + j[None, :]).ravel()
+        i, j = (self._within(k, float(q[k]), float(reach[k])) for k in (0, 1))
+        return np.array([a * self.n + b for a in i for b in j], dtype=np.intp)
+
+    def _within(self, k: int, x: float, reach: float) -> list[int]:
+        """The indices of the values of joint ``k``'s axis within ``reach`` [rad] of ``x``:
+        ``abs(value - x) <= reach`` (the floats of numpy's elementwise test), tested only
+        in the window of indices that the grid's spacing allows, plus one on either side."""
+        axis, lo, cell = self._axes_lists[k], self._axes_lists[k][0], float(self.cell[k])
+        if not (abs(x) < 1e6 and reach < 1e6):  # far off, or not finite: test every value
+            first, last = 0, self.n
+        else:
+            first = max(0, math.floor((x - reach - lo) / cell) - 1)
+            last = min(self.n, math.ceil((x + reach - lo) / cell) + 2)
+        return [m for m in range(first, last) if abs(axis[m] - x) <= reach]
+
+    @functools.cached_property
+    def _axes_lists(self) -> tuple[list[float], list[float]]:
+        return self.axes[0].tolist(), self.axes[1].tolist()
 
     def edges_free(self, free: np.ndarray) -> np.ndarray:
         """Mask (E,) of edges whose ends and passed-through nodes are all free.

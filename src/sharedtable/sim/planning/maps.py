@@ -72,7 +72,9 @@ class PoseDistances:
         t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
         elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
         self.elbow_bound = elbow - arm.link2 - _BOUND_SLACK_M
-        self._link2 = np.full((n, n), np.nan)  # exact link-2 distances of the rows computed
+        # Exact link-2 distances of the rows computed (``_done``); the others are never read, so
+        # left unset (filling 74 kB cost a third of the whole set-up).
+        self._link2 = np.empty((n, n))
         self._done = np.zeros(n, dtype=bool)
         self._radii = arm.radius + other.radius
 
@@ -227,8 +229,8 @@ def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray
     for arm, other, q_other, margin in key:
         blocked |= pose_distances(arm, other, q_other, n).blocked_rows(margin)
     between = np.cumsum(blocked)  # rows between the same two walls share a number
-    sides = [between[r[~blocked[r]]] for r in (a // n, b // n)]
-    return not np.intersect1d(*sides).size
+    sides = [set(between[r[~blocked[r]]].tolist()) for r in (a // n, b // n)]
+    return not sides[0] & sides[1]
 
 
 def grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
