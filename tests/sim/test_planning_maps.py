@@ -18,7 +18,7 @@ from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, obstacle_checker
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid, grid_links
-from sharedtable.sim.planning.maps import PoseDistances, grid_map
+from sharedtable.sim.planning.maps import PoseDistances, grid_map, has_grid_map, rows_apart
 
 N = 96
 
@@ -299,6 +299,81 @@ def test_component_test_agrees_with_dijkstra(arms):
     assert split  # some poses do split the free space
 
 
+def _near_reference(grid, q, reach):
+    """The nodes near ``q`` as first written: numpy's test on every value of each axis."""
+    i = np.flatnonzero(np.abs(grid.axes[0] - q[0]) <= reach[0])
+    j = np.flatnonzero(np.abs(grid.axes[1] - q[1]) <= reach[1])
+    return (i[:, None] * grid.n + j[None, :]).ravel()
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(-4.0, 4.0),
+    st.floats(-4.0, 4.0),
+    st.sampled_from([0.0, 0.5, 1.0, 2.01, 5.0]),
+    st.sampled_from([N, 17]),
+)
+def test_near_nodes_by_window_equal_testing_every_axis_value(arms, x0, x1, cells, n):
+    g, robot, human = arms
+    grid = config_grid(tuple(map(tuple, robot.limits)), n)
+    q, reach = np.array([x0, x1]), cells * grid.cell
+    got = grid.near(q, reach)
+    assert np.array_equal(got, _near_reference(grid, q, reach))
+    on_node = grid.nodes[int(np.clip(round((x0 - grid.axes[0][0]) / grid.cell[0]), 0, n - 1)) * n]
+    assert np.array_equal(grid.near(on_node, reach), _near_reference(grid, on_node, reach))
+
+
+def test_rows_apart_only_where_the_component_test_rejects(arms):
+    """A blocked row between the ends (:func:`rows_apart`) is a proof of the map's verdict:
+    on seeded queries of both arms, with and without the rest pose's constraint, it never
+    says apart where the map connects the ends' free nodes, and it decides most of the
+    queries the map rejects."""
+    g, robot, human = arms
+    rng = np.random.default_rng(41)
+    planner = ExactGridPlanner()
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    verdicts = []
+    for k in range(300):
+        if k % 2:
+            chk = ArmObstacleChecker(human, robot, random_q(robot, rng), (0.0, 0.02)[k % 4 // 2])
+        else:
+            chk = AllOf([ArmObstacleChecker(robot, human, random_q(human, rng), 0.02), rest])
+        gm = grid_map(chk.key, N)
+        ends = [random_q(chk.arm, rng) for _ in range(2)]
+        near = [planner._close(q, gm.grid, chk) for q in ends]
+        close = [planner._close_free(q, gm, chk) for q in ends]
+        connected = bool(close[0].size and close[1].size and gm.connected(*close))
+        apart = rows_apart(chk.key, N, *near)
+        assert not (apart and connected)
+        verdicts.append((apart, connected))
+    rejected = [apart for apart, connected in verdicts if not connected]
+    assert len(rejected) > 30 and np.mean(rejected) > 0.5
+
+
+def test_planner_answers_a_split_query_without_building_its_map(arms):
+    """A query whose ends a blocked row separates gets ``no-path`` without a map, the answer
+    the map would give (the planner on the same query after the map is built)."""
+    g, robot, human = arms
+    rng = np.random.default_rng(42)
+    planner = ExactGridPlanner()
+    seen = 0
+    for _ in range(200):
+        chk = ArmObstacleChecker(human, robot, random_q(robot, rng), 0.0)
+        start, goal = random_q(human, rng), random_q(human, rng)
+        grid = config_grid(tuple(map(tuple, human.limits)), N)
+        near = [planner._close(q, grid, chk) for q in (start, goal)]
+        if not (chk.valid(*start) and chk.valid(*goal)) or not rows_apart(chk.key, N, *near):
+            continue
+        clear_caches()
+        assert planner.plan(start, goal, chk).status == "no-path"
+        assert not has_grid_map(chk.key, N)
+        clear_caches()
+        grid_map(chk.key, N)
+        assert planner._grid_path(start, goal, chk) is None
+        seen += 1
+    assert seen >= 5
+
+
 def test_grid_search_finds_the_shortest_valid_grid_path(arms):
     """Seeded queries between random configurations and IK goals (solvable and not): the grid
     path exists exactly when the plain search over every valid edge finds one; it starts and
@@ -376,6 +451,11 @@ def test_lru_cache_is_bounded_and_recent_first():
     for k in (1, 2, 1, 3, 2):
         cache.get(k, lambda k=k: calls.append(k) or k)
     assert calls == [1, 2, 3, 2] and len(cache) == 2
+    counts = (cache.hits, cache.misses)
+    assert 2 in cache and 3 in cache and 1 not in cache
+    assert (cache.hits, cache.misses) == counts  # asking is neither a hit nor a miss
+    cache.get(4, lambda: 4)  # evicts 3: asking did not make it recent
+    assert 3 not in cache and 2 in cache
     cache.clear()
     assert len(cache) == 0 and (cache.hits, cache.misses) == (0, 0)
 
