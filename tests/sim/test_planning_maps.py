@@ -222,7 +222,8 @@ def test_row_bounded_distances_give_the_full_maps(arms, owner, u0, u1, margins):
     pd = PoseDistances(arm, other, q_other, N)
     for m in [*margins, 0.02, 0.0]:
         assert np.array_equal(pd.free(m), full >= m)
-    assert np.all(pd.elbow_bound <= np.nanmin(pd._link2, axis=1, initial=np.inf))
+    done = pd._done  # the rows whose link-2 distances were computed
+    assert np.all(pd.elbow_bound[done] <= np.min(pd._link2[done], axis=1, initial=np.inf))
 
 
 def test_row_bound_spares_most_rows(arms):

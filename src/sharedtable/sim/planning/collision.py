@@ -254,11 +254,12 @@ class AllOf:
         self.checkers = checkers
         self.arm = checkers[0].arm
         self.margin = checkers[0].margin
+        self._key = tuple(k for c in checkers for k in c.key)
 
     @property
     def key(self) -> tuple[Constraint, ...]:
         """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
-        return tuple(k for c in self.checkers for k in c.key)
+        return self._key
 
     @functools.cached_property
     def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:

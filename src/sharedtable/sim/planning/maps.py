@@ -59,24 +59,31 @@ class PoseDistances:
     ) -> None:
         self.arm, self.other, self.n = arm, other, n
         self._links = grid_links(arm, n)
-        # The obstacle's two links, coordinate first and broadcast against the arm's segments:
-        # starts and directions (2 xy, 2 links, 1) [m], squared lengths (2 links, 1) [m^2]
-        # (the scalar FK's floats are the vectorised FK's: tested).
-        pts = np.array(other.points(float(q_other[0]), float(q_other[1])))  # base, elbow, hand
-        q0, d2 = pts[:2].T[..., None], (pts[1:] - pts[:2]).T[..., None]
-        e = d2[0] * d2[0] + d2[1] * d2[1]
-        self._obstacle = np.concatenate([q0, d2, e[None]])[..., 0]  # (5, 2 links)
+        # The obstacle's two links (5, 2 links): start x, y, direction x, y [m] and squared
+        # length [m^2], from the scalar FK (whose floats are the vectorised FK's: tested).
+        pts = other.points(float(q_other[0]), float(q_other[1]))  # base, elbow, hand
+        d = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts[:2], pts[1:], strict=True)]
+        rows = [[p[0] for p in pts[:2]], [p[1] for p in pts[:2]], [v[0] for v in d],
+                [v[1] for v in d], [v[0] * v[0] + v[1] * v[1] for v in d]]  # fmt: skip
+        self._obstacle = np.array(rows)
         self.link1 = segment_distance_to_links(*self._links.link1, self._obstacle)
-        (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
-        ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]
-        t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
-        elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
-        self.elbow_bound = elbow - arm.link2 - _BOUND_SLACK_M
         # Exact link-2 distances of the rows computed (``_done``); the others are never read, so
         # left unset (filling 74 kB cost a third of the whole set-up).
         self._link2 = np.empty((n, n))
         self._done = np.zeros(n, dtype=bool)
         self._radii = arm.radius + other.radius
+
+    @functools.cached_property
+    def elbow_bound(self) -> np.ndarray:
+        """(n,) the rows' lower bounds of their link-2 distances [m] (on first use: a query
+        answered by :func:`rows_apart` needs only :attr:`link1`)."""
+        n, obstacle = self.n, self._obstacle
+        q0, d2, e = obstacle[:2, :, None], obstacle[2:4, :, None], obstacle[4][:, None]
+        (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
+        ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]  # (2 links, n)
+        t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
+        elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
+        return elbow - self.arm.link2 - _BOUND_SLACK_M
 
     def free(self, margin: float) -> np.ndarray:
         """Mask (n*n,) of the nodes clear of the obstacle by ``margin`` [m]."""
