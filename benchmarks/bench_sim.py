@@ -4,7 +4,7 @@ whole ``reproduce`` commands at 1 and 2 jobs.
 
 Run: ``python benchmarks/bench_sim.py [--rounds 3] [--seeds 3] [--episodes 8] [--against SRC]
 [--parts planners,episodes,random,costs,reproduce] [--reproduce-runs N] [--human closest]``
-(``--profile`` prints cProfile's top entries of hard episodes instead).
+(``--profile N`` prints cProfile's top entries of N hard episodes instead, with ``--human``).
 
 Every measurement runs in fresh child processes (one per source tree and round, alternated), so
 ``--against SRC`` (the ``src`` of another checkout, e.g. a ``git worktree`` of an older commit)
@@ -455,20 +455,26 @@ def report_costs(runs: dict[str, list[dict]]) -> None:
                 )
 
 
-def profile(n: int) -> None:
+def profile(n: int, human: str = "closest") -> None:
+    """cProfile's top entries of ``n`` hard episodes per robot policy (kernels compiled where
+    numba is installed, as in the episode benchmark; one warm-up episode per policy)."""
     import cProfile
     import pstats
 
+    from sharedtable.conflicts import ConflictModel
     from sharedtable.layout import load_layout
     from sharedtable.sim.world import simulate_episode
 
+    print(f"kernels: {_kernels()}; human: {human}")
     lay = load_layout("hard")
     simulate_episode(load_layout("fig2"), "supportive", "closest", "exact", 0)
+    ConflictModel.for_layout(lay)
     for robot in ("task-oriented", "supportive"):
+        simulate_episode(lay, robot, human, "exact", n)  # warm-up: a seed not profiled
         prof = cProfile.Profile()
         prof.enable()
         for seed in range(n):
-            simulate_episode(lay, robot, "closest", "exact", seed)
+            simulate_episode(lay, robot, human, "exact", seed)
         prof.disable()
         print(f"\n=== hard / {robot}, {n} seeds ===")
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
@@ -494,7 +500,7 @@ def main() -> None:
         print(json.dumps(child(json.loads(args.child))))
         return
     if args.profile:
-        profile(args.profile)
+        profile(args.profile, args.human)
         return
     trees = {"this": HERE.parents[1] / "src"}
     if args.against:
