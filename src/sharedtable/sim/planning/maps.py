@@ -17,6 +17,7 @@ would (bit-identical, tested), though only where the margin makes a node's dista
 from __future__ import annotations
 
 import functools
+from bisect import bisect_left
 from dataclasses import dataclass
 
 import numpy as np
@@ -232,11 +233,17 @@ def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray
     map: a row whose link 1 is not clear (:meth:`PoseDistances.blocked_rows`) is a wall
     across the grid, which no 4-connected path of free nodes crosses. (A blocked human's
     retries are mostly such queries: the robot's arm cuts the human's free space in two.)"""
-    blocked = np.zeros(n, dtype=bool)
+    blocked = None
     for arm, other, q_other, margin in key:
-        blocked |= pose_distances(arm, other, q_other, n).blocked_rows(margin)
-    between = np.cumsum(blocked)  # rows between the same two walls share a number
-    sides = [set(between[r[~blocked[r]]].tolist()) for r in (a // n, b // n)]
+        rows = pose_distances(arm, other, q_other, n).blocked_rows(margin)
+        blocked = rows if blocked is None else blocked | rows
+    walls = np.flatnonzero(blocked).tolist()
+    wall = set(walls)
+    # A free row's number: how many walls lie before it (rows between the same two walls
+    # share it).
+    sides = [
+        {bisect_left(walls, r) for r in set((x // n).tolist()) if r not in wall} for x in (a, b)
+    ]
     return not sides[0] & sides[1]
 
 
