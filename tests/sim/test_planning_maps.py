@@ -375,6 +375,44 @@ def test_planner_answers_a_split_query_without_building_its_map(arms):
     assert seen >= 5
 
 
+def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layouts, monkeypatch):
+    """Every planning query of seeded hard episodes (both robots, the stochastic human) gets
+    the same status and the same path, bit for bit, whether the row test answers it or the
+    map does (the row test switched off), and the row test answers most of the no-paths."""
+    from sharedtable.sim.planning import exact
+    from sharedtable.sim.world import simulate_episode
+
+    asked = []
+    plan = ExactGridPlanner.plan
+
+    def spy(self, start, goal, checker, rng=None):
+        asked.append((self, np.array(start, dtype=float), np.array(goal, dtype=float), checker))
+        return plan(self, start, goal, checker, rng)
+
+    with monkeypatch.context() as m:
+        m.setattr(ExactGridPlanner, "plan", spy)
+        for robot in ("task-oriented", "supportive"):
+            simulate_episode(layouts["hard"], robot, "stochastic", "exact", 3)
+    proved = []
+    row_test = exact.rows_apart
+
+    def counted(*args):
+        proved.append(row_test(*args))
+        return proved[-1]
+
+    answers = {}
+    for name, test in (("rows", counted), ("map", lambda *args: False)):
+        clear_caches()
+        with monkeypatch.context() as m:
+            m.setattr(exact, "rows_apart", test)
+            answers[name] = [pl.plan(s, g, c) for pl, s, g, c in asked]
+    for a, b in zip(answers["rows"], answers["map"], strict=True):
+        assert a.status == b.status
+        assert (a.path is None and b.path is None) or a.path.tobytes() == b.path.tobytes()
+    no_paths = sum(r.status == "no-path" for r in answers["map"])
+    assert no_paths >= 5 and sum(proved) > no_paths / 2
+
+
 def test_grid_search_finds_the_shortest_valid_grid_path(arms):
     """Seeded queries between random configurations and IK goals (solvable and not): the grid
     path exists exactly when the plain search over every valid edge finds one; it starts and
