@@ -59,7 +59,7 @@ def test_the_cli_upgrades_and_exports(tmp_path, capsys):
 
     db = f"sqlite:///{tmp_path / 'cli.db'}"
     assert run(["study", "upgrade", "--db", db]) == 0
-    assert "schema empty -> 0005" in capsys.readouterr().out
+    assert "schema empty -> 0006" in capsys.readouterr().out
     assert run(["study", "export", "--db", db, "-o", str(tmp_path / "t.csv")]) == 2
     assert "no study named 'default'" in capsys.readouterr().err
     assert run(["study", "export", "--db", "mysql://x/y", "-o", str(tmp_path / "t.csv")]) == 2
@@ -91,3 +91,33 @@ def test_study_export_writes_csv_and_parquet_that_analyze_reads(client, db_url, 
     assert "exists; pass --force" in capsys.readouterr().err
     assert run(["analyze", str(parquet_file), "--bootstrap", "20"]) == 0
     assert "N = 3 (12 trials)" in capsys.readouterr().out
+
+
+def test_a_live_trials_progress_row_of_0005_keeps_its_data_and_gets_no_frame(tmp_path):
+    from sharedtable.trials.db import make_db_engine
+    from sharedtable.trials.migrate import upgrade
+
+    engine = make_db_engine(f"sqlite:///{tmp_path / 'progress.db'}")
+    assert upgrade(engine, "0005") == "0005"
+    with engine.begin() as db:
+        db.execute(text(
+            "INSERT INTO studies (id, name, design, scheme, secret, created_at) VALUES (1, 'lab', "
+            "'{}', 'paper', 'x', '2026-01-01')"
+        ))  # fmt: skip
+        db.execute(text(
+            "INSERT INTO participants (id, study_id, code, position, created_at) "
+            "VALUES (1, 1, 'ABCDEF', 0, '2026-01-01')"
+        ))  # fmt: skip
+        db.execute(text(
+            "INSERT INTO trials (id, participant_id, position, robot, scenario, letter, status) "
+            "VALUES (1, 1, 0, 'supportive', 'easy', 'B', 'scheduled')"
+        ))  # fmt: skip
+        db.execute(text(
+            "INSERT INTO trial_progress (trial_id, status, turn, time_s, placed, blocks, "
+            "safety_stops, board, started_at, updated_at) VALUES (1, 'running', 3, 12.5, 2, 12, "
+            "1, '{}', '2026-01-01', '2026-01-01')"
+        ))  # fmt: skip
+    assert upgrade(engine) == "0006"
+    with engine.connect() as db:
+        row = db.execute(text("SELECT turn, time_s, frame_jpeg, frame_at FROM trial_progress"))
+        assert row.one() == (3, 12.5, None, None)

@@ -204,7 +204,13 @@ def test_a_live_trials_progress_round_trips_on_postgresql(pg_client):
     publisher.start(snapshot(lay.state, lay.geometry))
     arm = {"segments": [[[0.0, 0.39], [0.2, 0.3]]], "radii": [0.035], "stopped": False}
     publisher.publish(snapshot(lay.state, lay.geometry, 1, 4.5, 1, arm))
+    jpeg = bytes(range(256)) * 40  # every byte value (bytea), 10 KB
+    publisher.publish_frame(jpeg, 4.75)
+    running = pg_client.get(f"/api/participants/{p['id']}/live").json()["progress"]
+    assert running["frame"]["t_s"] == 4.75 and running["frame"]["at"].endswith("+00:00")
+    assert pg_client.get(running["frame"]["url"]).content == jpeg
     publisher.end("finished")
+    assert pg_client.get(running["frame"]["url"]).status_code == 404  # deleted at the end
     progress = pg_client.get(f"/api/participants/{p['id']}/live").json()["progress"]
     assert (progress["status"], progress["turn"], progress["safety_stops"]) == ("finished", 1, 1)
     assert progress["board"] == board_cells(lay.state, lay.geometry) and progress["arm"] == arm

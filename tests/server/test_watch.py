@@ -66,12 +66,47 @@ def test_the_route_needs_the_experimenters_credentials_and_a_participant(client)
     assert refused.status_code == 401 and "progress" not in refused.text
 
 
+def test_the_camera_frame_is_served_while_the_run_runs_behind_the_credentials(client):
+    import cv2
+
+    from sharedtable.live.frame_feed import overhead_jpeg
+
+    p = enrol(client)
+    lay = load_layout(p["schedule"][0]["scenario"])
+    publisher = _publisher(client, p, 0)
+    frame_url = f"/api/participants/{p['id']}/live/frame"
+    assert client.get(frame_url).status_code == 404  # no live trial yet
+    publisher.start(snapshot(lay.state, lay.geometry))
+    live = client.get(f"/api/participants/{p['id']}/live").json()["progress"]
+    assert live["frame"] is None and client.get(frame_url).status_code == 404
+    image = np.zeros((480, 640, 3), np.uint8)
+    image[:, 320:] = (0, 0, 255)  # the right half red (BGR)
+    publisher.publish_frame(overhead_jpeg(image), 3.25)
+    live = client.get(f"/api/participants/{p['id']}/live").json()["progress"]
+    assert live["frame"]["url"] == frame_url and live["frame"]["t_s"] == 3.25
+    assert 0 <= live["frame"]["age_s"] < 30
+    answer = client.get(frame_url)
+    assert answer.headers["content-type"] == "image/jpeg"
+    assert answer.headers["cache-control"] == "no-store"
+    shown = cv2.imdecode(np.frombuffer(answer.content, np.uint8), cv2.IMREAD_COLOR)
+    assert shown.shape == (240, 320, 3)
+    assert shown[120, 40].max() < 20 and shown[120, 280, 2] > 230  # black left, red right
+    credentials, client.auth = client.auth, None
+    refused = client.get(frame_url)
+    assert refused.status_code == 401 and refused.headers["content-type"] != "image/jpeg"
+    client.auth = credentials
+    publisher.end("finished")
+    assert client.get(frame_url).status_code == 404
+    assert client.get(f"/api/participants/{p['id']}/live").json()["progress"]["frame"] is None
+
+
 def test_a_lab_participants_page_carries_the_view_and_a_browser_ones_does_not(client):
     p = enrol(client)
     page = client.get(f"/experimenter/participants/{p['id']}")
     assert page.status_code == 200
     html = page.text
     assert 'id="live-table"' in html and f"/api/participants/{p['id']}/live" in html
+    assert 'id="live-frame"' in html  # the camera's frame, shown while a trial runs
     nonce = re.search(r"'nonce-([^']+)'", page.headers["content-security-policy"]).group(1)
     scripts = re.findall(r"<script([^>]*)>", html)
     assert len(scripts) == 2 and all(f'nonce="{nonce}"' in s for s in scripts)

@@ -91,3 +91,47 @@ def test_an_error_mid_trial_stops_the_robot_then_marks_the_run_interrupted(
     row = _progress(lab_study)
     assert (row.status, row.turn) == ("interrupted", 1)
     assert row.reason == "the camera stream ended during the trial"
+
+
+@pytest.mark.slow
+def test_the_camera_frames_are_published_while_the_trial_runs_and_deleted_at_its_end(
+    capsys, lab_study, monkeypatch
+):
+    import cv2
+    import numpy as np
+
+    from sharedtable.live import frame_feed
+    from sharedtable.trials.progress import ProgressPublisher
+
+    frames: list[tuple[bytes, float, str]] = []  # each published frame and the row's status
+    real_publish = ProgressPublisher.publish_frame
+
+    def publish_frame(self, jpeg, t_s):
+        real_publish(self, jpeg, t_s)
+        with self.db.read() as session:
+            row = session.get(TrialProgress, self.trial_id)
+            frames.append((row.frame_jpeg, row.frame_t_s, row.status))
+
+    monkeypatch.setattr(frame_feed, "FRAME_INTERVAL_S", 0.02)  # several in a quick trial
+    monkeypatch.setattr(ProgressPublisher, "publish_frame", publish_frame)
+    assert run(_argv(lab_study)) == 0
+    assert len(frames) >= 2, "fewer than two frames published during the trial"
+    for jpeg, _, status in frames:  # as written into the row: the camera's picture, small
+        image = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
+        assert status == "running" and image.shape[1] == frame_feed.FRAME_WIDTH_PX
+    assert all(t >= 0 for _, t, _ in frames)  # the setup clock, then the trial clock
+    with lab_study.db.read() as session:
+        row = session.query(TrialProgress).one()
+        assert row.status == "finished" and (row.frame_jpeg, row.frame_at) == (None, None)
+
+    frames.clear()  # --no-db-frames: the same trial publishes none
+    n = lab_study.schedule.index(("task-oriented", "easy")) + 1
+    argv = [*BASE, "--db", lab_study.path, "--participant", lab_study.code, "--trial", str(n)]
+    assert run([*argv, "--layout", "easy", "--max-time", "2", "--no-db-frames"]) == 2
+    assert frames == []
+    capsys.readouterr()
+
+
+def test_no_db_frames_goes_with_db(capsys):
+    assert run([*BASE, "--no-db-frames"]) == 2
+    assert "--no-db-frames go with --db" in capsys.readouterr().err

@@ -156,3 +156,35 @@ def test_the_schema_refuses_more_blocks_placed_than_on_the_table(study):
     publisher.start(snapshot(lay.state, lay.geometry))
     with pytest.raises(IntegrityError, match="ck_progress_counts"), db.write() as session:
         session.execute(text("UPDATE trial_progress SET placed = blocks + 1"))
+
+
+def test_a_camera_frame_is_kept_newest_only_while_the_run_runs_and_deleted_at_its_end(study):
+    db, url, (code, _) = study
+    clock = Clock()
+    lay = load_layout("fig2")
+    publisher = ProgressPublisher.for_trial(db, code, 1, url)
+    publisher.clock = clock
+    publisher.start(snapshot(lay.state, lay.geometry))
+    row = _row(db, publisher.trial_id)
+    assert (row.frame_t_s, row.frame_at) == (None, None)
+    clock.advance(2.0)
+    publisher.publish_frame(b"\xff\xd8first", 1.23456)
+    clock.advance(1.0)
+    publisher.publish_frame(b"\xff\xd8second", 2.5)  # replaces the first
+    with db.read() as session:
+        row = session.get(TrialProgress, publisher.trial_id)
+        assert "frame_jpeg" not in row.__dict__  # deferred: a poll does not load the image
+        assert row.frame_jpeg == b"\xff\xd8second"  # loaded when asked for
+        assert row.frame_t_s == 2.5 and row.frame_at.replace(tzinfo=UTC) == clock.now
+        assert row.updated_at.replace(tzinfo=UTC) == clock.now - timedelta(seconds=3)  # turns'
+    publisher.end("finished")
+    publisher.publish_frame(b"\xff\xd8late", 9.0)  # after the end: dropped
+    with db.read() as session:
+        row = session.get(TrialProgress, publisher.trial_id)
+        assert (row.frame_jpeg, row.frame_t_s, row.frame_at) == (None, None, None)
+    again = ProgressPublisher.for_trial(db, code, 1, url)  # a new run starts without a frame
+    again.start(snapshot(lay.state, lay.geometry))
+    ProgressPublisher(db, again.trial_id).publish_frame(b"\xff\xd8new", 0.5)
+    again.start(snapshot(lay.state, lay.geometry))  # and a restart clears the earlier one
+    with db.read() as session:
+        assert session.get(TrialProgress, again.trial_id).frame_jpeg is None

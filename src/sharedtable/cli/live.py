@@ -96,6 +96,11 @@ def live(
         None, "--db", metavar="URL", help="study database (SQLite file or URL) to record into"
     ),
     participant: str = typer.Option(None, metavar="CODE", help="--db: the participant's code"),
+    db_frames: bool = typer.Option(
+        True,
+        help="--db: publish the overhead camera's newest frame (a 320 px JPEG, about once a "
+        "second) for the experimenter's page; deleted when the run ends",
+    ),
     trial: int = typer.Option(
         None, min=1, metavar="N", help="--db: trial number (default: the next unrecorded one)"
     ),
@@ -179,8 +184,8 @@ def live(
 
     safety_options = parse_assignments(safety_set, "--safety-set")
     check_safety(safety, safety_options, "--safety-set")
-    if (participant is not None or trial is not None) and db is None:
-        raise SharedTableError("--participant and --trial go with --db")
+    if (participant is not None or trial is not None or not db_frames) and db is None:
+        raise SharedTableError("--participant, --trial and --no-db-frames go with --db")
     if db is not None and participant is None:
         raise SharedTableError("--db needs --participant CODE (whose trial this is)")
     if db is not None and dry_run:
@@ -244,7 +249,7 @@ def live(
             state.commands = cmd_path
             if video_path is not None:
                 state.video = _video(video_path, rig, rate)
-            state.feed = _feed(slot, rig)
+            state.feed = _feed(slot, rig, db_frames)
             display = ProgressDisplay(progress_mode(quiet), rig.engine.progress)
             rig.engine.on_frame = state.on_frame(display)
             with display:
@@ -265,15 +270,18 @@ class _Trial:
     ok: bool = False  # the trial ran to its end
 
     def on_frame(self, display):
-        """The engine's frame callback: the display, and the video if there is one."""
-        if self.video is None:
+        """The engine's frame callback: the display, and the video and the database's feed
+        if there are."""
+        takers = [t.on_frame for t in (self.video, self.feed) if t is not None]
+        if not takers:
             return display.on_frame
 
-        def both(frame) -> None:
-            self.video.on_frame(frame)
+        def each(frame) -> None:
+            for take in takers:
+                take(frame)
             display.on_frame(frame)
 
-        return both
+        return each
 
     def on_turn(self, display):
         """The trial's turn callback: the display, and the database's feed if there is one."""
@@ -389,13 +397,14 @@ def _rig(
     return rig
 
 
-def _feed(slot, rig):
-    """With ``--db``: the trial's progress for the experimenter's page, published per turn."""
+def _feed(slot, rig, frames: bool):
+    """With ``--db``: the trial's progress for the experimenter's page, published per turn
+    (and its camera's newest frame about once a second, with ``frames``)."""
     if slot is None:
         return None
     from sharedtable.live.publish import ProgressFeed
 
-    return ProgressFeed.open(slot, rig)
+    return ProgressFeed.open(slot, rig, frames)
 
 
 def _run(rig, robot: str, seed: int, on_turn):

@@ -7,7 +7,9 @@ table plane (with the safety path's state) through
 shows the trial as it runs. :meth:`ProgressFeed.close` marks how the run ended: ``finished``
 (every block placed), ``failed`` (ended without, e.g. at the time limit) or ``interrupted``
 (an error, Ctrl-C, a signal). The CLI closes the feed after the robot was stopped, so a slow
-database never delays a stop.
+database never delays a stop. With ``frames`` the feed also takes the live loop's frames
+(:meth:`ProgressFeed.on_frame`) and publishes the overhead camera's newest one about once a
+second from a thread of its own (:class:`~sharedtable.live.frame_feed.OverheadFrames`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from sharedtable.kernel.turn import TurnOutcome
 from sharedtable.shutdown import Terminated
 
 if TYPE_CHECKING:  # pragma: no cover
+    from sharedtable.live.frame_feed import OverheadFrames
+    from sharedtable.live.progress import LiveFrame
     from sharedtable.live.record import TrialSlot
     from sharedtable.live.rig import LiveRig
     from sharedtable.trials.progress import ProgressPublisher
@@ -45,29 +49,43 @@ class ProgressFeed:
     Args:
         publisher: writes the trial's progress row.
         rig: the live trial's parts (its layout, engine and arm).
+        frames: publishes the overhead camera's frames, or None (no frames in the database).
     """
 
-    def __init__(self, publisher: ProgressPublisher, rig: LiveRig) -> None:
+    def __init__(
+        self, publisher: ProgressPublisher, rig: LiveRig, frames: OverheadFrames | None = None
+    ) -> None:
         self.publisher = publisher
         self.rig = rig
+        self.frames = frames
         self.turns = 0
         self.safety_stops = 0
         self.last: TurnOutcome | None = None
 
     @classmethod
-    def open(cls, slot: TrialSlot, rig: LiveRig) -> ProgressFeed:
-        """The feed of the trial in ``slot``, started: the row shows the layout, ``running``.
+    def open(cls, slot: TrialSlot, rig: LiveRig, frames: bool = True) -> ProgressFeed:
+        """The feed of the trial in ``slot``, started: the row shows the layout, ``running``
+        (and, with ``frames``, the overhead camera's newest frame about once a second).
 
         Raises:
             SharedTableError: the database refuses (nothing has moved yet).
         """
+        from sharedtable.live import frame_feed
         from sharedtable.trials.migrate import open_current
         from sharedtable.trials.progress import ProgressPublisher
 
         db = open_current(slot.url)
         feed = cls(ProgressPublisher.for_trial(db, slot.code, slot.index, slot.url), rig)
         feed.publisher.start(feed._snapshot(rig.layout.state, 0.0))
+        if frames:
+            publish = feed.publisher.publish_frame
+            feed.frames = frame_feed.OverheadFrames(publish, frame_feed.FRAME_INTERVAL_S).start()
         return feed
+
+    def on_frame(self, frame: LiveFrame) -> None:
+        """The live loop's frame callback: the newest frame, for the page (with ``frames``)."""
+        if self.frames is not None:
+            self.frames.on_frame(frame)
 
     def __call__(self, outcome: TurnOutcome) -> None:
         """A turn ended: publish where the trial stands."""
@@ -77,7 +95,10 @@ class ProgressFeed:
         self.publisher.publish(self._snapshot(outcome.state, outcome.end_s))
 
     def close(self, completed: bool, error: BaseException | None = None) -> None:
-        """The run ended: ``completed`` (the loop returned) or stopped by ``error``."""
+        """The run ended: ``completed`` (the loop returned) or stopped by ``error``. The frames
+        stop first, so none is written after the ending."""
+        if self.frames is not None:
+            self.frames.close()
         if not completed:
             self.publisher.end("interrupted", describe(error))
             return

@@ -4,8 +4,11 @@ The live loop publishes its progress turn by turn (:mod:`sharedtable.trials.prog
 experimenter's participant page draws it with the in-browser task's table (``table.js``,
 ``watch.js``), polling ``GET /api/participants/{id}/live`` every
 :data:`POLL_INTERVAL_S`. The answer is ``{"progress": null}`` before any live trial of the
-participant ran, else the most recently started one (:func:`progress_json`). Like every
-route outside the participant's pages, it needs the experimenter's credentials.
+participant ran, else the most recently started one (:func:`progress_json`). While a trial
+runs its progress carries ``frame`` (the time of the overhead camera's newest published frame
+and its address, ``GET /api/participants/{id}/live/frame``: the JPEG itself, loaded only
+there). Like every route outside the participant's pages, both need the experimenter's
+credentials.
 """
 
 from __future__ import annotations
@@ -14,13 +17,14 @@ import json
 from datetime import UTC, datetime
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Request, Response
+from sqlalchemy.orm import undefer
 
 from sharedtable.errors import SharedTableError
 from sharedtable.server.play_routes import COLORS
 from sharedtable.server.play_scene import scene
 from sharedtable.server.scenarios import Scenarios
-from sharedtable.server.studies import participant_by_id
+from sharedtable.server.studies import NotFound, participant_by_id
 from sharedtable.trials.models import Participant, TrialProgress, utcnow
 from sharedtable.trials.progress import latest_progress
 
@@ -40,9 +44,19 @@ def _utc(moment: datetime) -> datetime:
 
 def progress_json(row: TrialProgress, now: datetime) -> dict[str, Any]:
     """A progress row for the page: its trial (number from 1, letter, condition), how the
-    run stands, its counts and board, the robot's arm, and the update's age [s] at ``now``."""
+    run stands, its counts and board, the robot's arm, the update's age [s] at ``now``, and
+    the camera's newest frame (its trial time [s], age [s] and address) or None."""
     trial = row.trial
     updated = _utc(row.updated_at)
+    frame = None
+    if row.frame_at is not None:
+        at = _utc(row.frame_at)
+        frame = {
+            "url": f"/api/participants/{trial.participant_id}/live/frame",
+            "t_s": row.frame_t_s,
+            "at": at.isoformat(),
+            "age_s": round(max(0.0, (now - at).total_seconds()), 1),
+        }
     return {
         "trial": trial.position + 1,
         "letter": trial.letter,
@@ -62,6 +76,7 @@ def progress_json(row: TrialProgress, now: datetime) -> dict[str, Any]:
         "ended_at": _utc(row.ended_at).isoformat() if row.ended_at else None,
         "age_s": round(max(0.0, (now - updated).total_seconds()), 1),
         "quiet": row.status == "running" and (now - updated).total_seconds() > QUIET_S,
+        "frame": frame,
     }
 
 
@@ -85,3 +100,17 @@ def live_progress(request: Request, participant_id: int) -> dict[str, Any]:
     with request.app.state.db.read() as session:
         row = latest_progress(session, participant_by_id(session, participant_id))
         return {"progress": None if row is None else progress_json(row, utcnow())}
+
+
+@router.get("/participants/{participant_id}/live/frame")
+def live_frame(request: Request, participant_id: int) -> Response:
+    """The overhead camera's newest frame of the participant's running live trial (JPEG);
+    404 when there is none (no live trial, frames not published, or the run has ended)."""
+    with request.app.state.db.read() as session:
+        row = latest_progress(
+            session, participant_by_id(session, participant_id), undefer(TrialProgress.frame_jpeg)
+        )
+        jpeg = None if row is None else row.frame_jpeg
+    if jpeg is None:
+        raise NotFound(f"no camera frame of a running live trial of participant {participant_id}")
+    return Response(jpeg, media_type="image/jpeg", headers={"Cache-Control": "no-store"})

@@ -20,6 +20,7 @@ from sqlalchemy import (
     ForeignKey,
     Index,
     Integer,
+    LargeBinary,
     String,
     Text,
     UniqueConstraint,
@@ -243,6 +244,10 @@ class TrialProgress(Base):
     ``board`` maps each block's id to ``[location, x_m, y_m]`` (the perceived board; metres in
     the table frame); ``robot`` is the robot's arm on the table plane (``segments`` [m],
     ``radii`` [m]) and whether the safety path holds it (``stopped``), or None when unknown.
+    ``frame_jpeg`` is the overhead camera's last published frame (a downscaled JPEG, taken at
+    ``frame_t_s`` [s] on the trial clock, the setup clock before the trial; written at
+    ``frame_at``), or None; it is loaded only when asked for (deferred), so the page's
+    once-a-second poll does not carry it.
     """
 
     __tablename__ = "trial_progress"
@@ -269,5 +274,8 @@ class TrialProgress(Base):
     started_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     ended_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
+    frame_jpeg: Mapped[bytes | None] = mapped_column(LargeBinary, deferred=True)
+    frame_t_s: Mapped[float | None] = mapped_column(Float)
+    frame_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True))
 
     trial: Mapped[Trial] = relationship(back_populates="progress")

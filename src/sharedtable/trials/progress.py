@@ -5,7 +5,11 @@
 before the robot moves (the board as laid out, status ``running``), :meth:`~ProgressPublisher.
 publish` after every turn (the perceived board, turn, blocks placed, safety stops, the robot's
 arm, and the time of the update: the heartbeat), and :meth:`~ProgressPublisher.end` however
-the run ends (``finished``, ``failed`` or ``interrupted``). The study server reads the newest
+the run ends (``finished``, ``failed`` or ``interrupted``). Beside the turns,
+:meth:`~ProgressPublisher.publish_frame` replaces the overhead camera's last frame (a small
+JPEG, about once a second: :class:`~sharedtable.live.frame_feed.OverheadFrames`); the row
+keeps only the newest, and none once the run has ended (the database keeps no camera image of
+a participant after the trial). The study server reads the newest
 row of a participant (:func:`latest_progress`) and the experimenter's page draws it.
 
 Publishing never stops a trial: after the start, a write that fails (the database busy or
@@ -140,6 +144,7 @@ class ProgressPublisher:
                     session.add(row)
                 now = self.clock()
                 row.status, row.reason, row.ended_at = "running", None, None
+                row.frame_jpeg = row.frame_t_s = row.frame_at = None  # an earlier run's
                 row.started_at = now
                 self._fill(row, first, now)
         except SQLAlchemyError as exc:
@@ -151,9 +156,25 @@ class ProgressPublisher:
         """After a turn: the row shows ``now`` (a failed write is logged and skipped)."""
         self._write(lambda row, t: self._fill(row, now, t))
 
+    def publish_frame(self, jpeg: bytes, t_s: float) -> None:
+        """The overhead camera's newest frame, ``jpeg`` (taken at ``t_s`` [s] on the trial
+        clock; the setup clock before the trial), replaces the row's; a failed write is
+        logged and skipped, and a frame after the run's end is dropped. The heartbeat
+        (``updated_at``) stays the turns'."""
+        if self.ended is not None:
+            return
+
+        def frame(row: TrialProgress, t: datetime) -> None:
+            if row.status != "running":  # ended (or replaced) meanwhile
+                return
+            row.frame_jpeg, row.frame_t_s, row.frame_at = jpeg, round(float(t_s), 3), t
+
+        self._write(frame)
+
     def end(self, status: str, reason: str | None = None) -> None:
-        """The run ended (``finished``, ``failed`` or ``interrupted``, with a reason); a
-        failed write is logged and skipped. Only the first call counts."""
+        """The run ended (``finished``, ``failed`` or ``interrupted``, with a reason), and its
+        camera frame is deleted; a failed write is logged and skipped. Only the first call
+        counts."""
         if status not in ENDINGS:
             raise SharedTableError(f"unknown ending {status!r}; expected one of {ENDINGS}")
         if self.ended is not None:
@@ -163,6 +184,7 @@ class ProgressPublisher:
         def ending(row: TrialProgress, t: datetime) -> None:
             row.status, row.reason = status, reason[:2000] if reason else None
             row.ended_at = row.updated_at = t
+            row.frame_jpeg = row.frame_t_s = row.frame_at = None
 
         self._write(ending)
 
@@ -196,10 +218,14 @@ class ProgressPublisher:
         return scrub(text, self.url) if self.url else redact(text)
 
 
-def latest_progress(session: Session, participant: Participant) -> TrialProgress | None:
-    """The participant's most recently started live trial's progress, or None."""
+def latest_progress(
+    session: Session, participant: Participant, *options: Any
+) -> TrialProgress | None:
+    """The participant's most recently started live trial's progress, or None (``options``:
+    loader options, e.g. ``undefer(TrialProgress.frame_jpeg)`` for the camera frame)."""
     return session.scalar(
         select(TrialProgress)
+        .options(*options)
         .join(Trial, Trial.id == TrialProgress.trial_id)
         .where(Trial.participant_id == participant.id)
         .order_by(TrialProgress.started_at.desc(), TrialProgress.trial_id.desc())

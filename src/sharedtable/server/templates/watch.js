@@ -1,6 +1,7 @@
 // The experimenter's view of a live trial (sharedtable live --db): polls WATCH.url and draws
 // the newest progress on the table of table.js (the perceived board, the robot's arm as its
-// capsules on the table plane, its safety band red while the safety path holds it).
+// capsules on the table plane, its safety band red while the safety path holds it) and,
+// while the trial runs, the overhead camera's newest frame (fetched only when it changed).
 // Included in experimenter_participant.html after table.js (a Jinja include: no double braces
 // in this file).
 (() => {
@@ -9,11 +10,16 @@
   const factsEl = document.getElementById("live-facts");
   const placesEl = document.getElementById("live-places");
   const svg = document.getElementById("live-table");
+  const cameraEl = document.getElementById("live-camera");
+  const frameEl = document.getElementById("live-frame");
+  const frameCaption = document.getElementById("live-frame-caption");
   const ENDED = {finished: "finished: every block placed", failed: "ended without every block placed",
     interrupted: "stopped before the end"};
   window.watchUpdates = 0;  // answers drawn (tests read these)
   window.watchLast = null;
-  let table = null, shownScenario = null, capsules = null, failures = 0;
+  window.watchFrames = 0;  // camera frames loaded
+  let table = null, shownScenario = null, capsules = null, failures = 0, shownFrame = null;
+  frameEl.addEventListener("load", () => { window.watchFrames += 1; });
 
   function setText(node, text) { if (node.textContent !== text) node.textContent = text; }
   function fixed(value, decimals) {  // at most `decimals` decimals, trailing zeros dropped
@@ -64,6 +70,19 @@
     drawCapsules(p.arm);
   }
 
+  // The camera's newest frame while the trial runs (none is kept after its end).
+  function drawFrame(p) {
+    const frame = p && p.status === "running" ? p.frame : null;
+    cameraEl.hidden = !frame;
+    if (!frame) { shownFrame = null; return; }
+    if (shownFrame !== frame.at) {  // a new frame: fetch it (the address changes with it)
+      frameEl.src = frame.url + "?at=" + encodeURIComponent(frame.at);
+      shownFrame = frame.at;
+    }
+    setText(frameCaption, `The overhead camera's newest frame (${fixed(frame.age_s, 0)} s ago; ` +
+      "one a second, none kept after the trial)");
+  }
+
   function show(p) {
     window.watchLast = p;
     window.watchUpdates += 1;
@@ -72,6 +91,7 @@
         "sharedtable live --db ... --participant " + WATCH.code + " and it appears here.");
       factsEl.hidden = placesEl.hidden = true;
       svg.toggleAttribute("hidden", true);
+      drawFrame(null);
       return;
     }
     const what = `Trial ${p.trial} (${p.letter}: ${p.robot_mode} / ${p.scenario})`;
@@ -85,6 +105,7 @@
       (p.arm ? (p.arm.stopped ? "robot held by the safety path · " : "") : "robot pose unknown · ") +
       `updated ${fixed(p.age_s, 0)} s ago (once per turn)`);
     drawBoard(p);
+    drawFrame(p);
   }
 
   async function poll() {
