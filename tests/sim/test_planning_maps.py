@@ -140,6 +140,22 @@ def test_scalar_fk_gives_the_vectorised_fk_floats(arms):
             assert arm.fk(q).tolist() == [list(p) for p in arm.points(*q)]
 
 
+def test_obstacle_links_from_the_scalar_fk_are_the_vectorised_ones(arms):
+    """A checker's and a pose's obstacle links (5, 2), built from the scalar FK's floats, are
+    bit for bit those built from the vectorised FK as first written."""
+    g, robot, human = arms
+    rng = np.random.default_rng(15)
+    for other, arm in ((human, robot), (robot, human)):
+        for _ in range(300):
+            q = random_q(other, rng)
+            pts = other.fk(q)
+            d2 = pts[1:] - pts[:2]
+            expected = np.array([*pts[:2].T, *d2.T, np.sum(d2 * d2, -1)])
+            assert ArmObstacleChecker(arm, other, q, 0.02)._obs_np.tobytes() == expected.tobytes()
+            pose = PoseDistances(arm, other, tuple(map(float, q)), N)
+            assert pose._obstacle.tobytes() == expected.tobytes()
+
+
 def test_checker_clearance_is_capsule_clearance(arms):
     g, robot, human = arms
     rng = np.random.default_rng(2)

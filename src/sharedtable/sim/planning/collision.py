@@ -115,10 +115,9 @@ class ArmObstacleChecker:
     @functools.cached_property
     def _obs_np(self) -> np.ndarray:
         """The obstacle's two links for :func:`segment_distance_to_links`, (5, 2 links): start x,
-        y [m], direction x, y [m] and squared length [m^2]."""
-        pts = self.other.fk(self.q_other)  # (3, 2): base, elbow, hand
-        d2 = pts[1:] - pts[:2]
-        return np.array([*pts[:2].T, *d2.T, np.sum(d2 * d2, -1)])
+        y [m], direction x, y [m] and squared length [m^2] (the scalar links' floats, which
+        are those of the vectorised FK and ``numpy.sum`` of the squared directions: tested)."""
+        return np.array([list(column) for column in zip(*self._obs_links, strict=True)])
 
     @functools.cached_property
     def dense_args(self) -> tuple:

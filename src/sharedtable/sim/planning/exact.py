@@ -135,7 +135,7 @@ class ExactGridPlanner:
         if not checker.valid(*goal):
             return PlanResult(None, "goal-blocked")
         if checker.segment_valid(start, goal, self.step):
-            return PlanResult(np.stack([start, goal]), "straight")
+            return PlanResult(np.array([start, goal]), "straight")
         path = self._grid_path(start, goal, checker)
         if path is None:
             return PlanResult(None, "no-path")
@@ -398,7 +398,7 @@ class ExactGridPlanner:
                 break
             pieces = [path[:1]]
             for i in range(inner.size):
-                pieces.append(np.stack([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
+                pieces.append(np.array([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
             pieces.append(path[-1:])
             path = np.concatenate(pieces)
         return path
