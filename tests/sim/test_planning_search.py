@@ -180,6 +180,32 @@ def test_compiled_dense_checks_give_numpys_mask(compiled, arms):
     assert 0.2 < np.mean(np.concatenate(expected)) < 0.98
 
 
+def test_compiled_corner_cuts_give_the_vectorised_cuts(compiled, arms):
+    """One round of corner cutting corner by corner in the kernel: the same cut ends (bit for
+    bit) and the same corners cut as the batched numpy round, on seeded random paths."""
+    g, robot, human = arms
+    rng = np.random.default_rng(34)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    h = planner.step * planner.CUT_STEP_FRACTION
+    cases = []
+    for k in range(150):
+        chk = ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02)
+        chk = (AllOf([chk, rest]) if k % 2 else chk).tightened(0.001 * (k % 3))
+        path = np.cumsum(rng.normal(size=(int(rng.integers(3, 12)), 2)) * 0.3, axis=0)
+        cases.append((path + _random_q(robot, rng), chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._corner_cuts(path, chk, h) for path, chk in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._corner_cuts(path, chk, h) for path, chk in cases]
+    for a, b in zip(got, expected, strict=True):
+        assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True))
+    done = np.concatenate([d for _, _, d in expected])
+    assert 0.1 < done.mean() < 0.95  # some corners cut, some not
+
+
 def test_compiled_maps_give_numpys_free_nodes_and_components(compiled, arms):
     g, robot, human = arms
     rng = np.random.default_rng(33)

@@ -56,28 +56,55 @@ def _to_links(px, py, ux, uy, ua, o) -> float:
     return x if x < d else d
 
 
+def segment_ok(arm, ra, obstacles, radii, margins, lim, a0, a1, b0, b1, step) -> bool:
+    """Is the segment ``(a0, a1) -> (b0, b1)`` [rad] valid at ``count = max(1, ceil(span /
+    step))`` samples after its start (``span`` the max-norm length)? The arguments as
+    :func:`segments_valid` takes them."""
+    bx, by, h, l1, l2 = arm
+    d0, d1 = b0 - a0, b1 - a1
+    count = max(1, math.ceil(max(abs(d0), abs(d1)) / step))
+    for i in range(1, count + 1):
+        f = i / count
+        q0, q1 = a0 + d0 * f, a1 + d1 * f
+        if not (lim[0] <= q0 <= lim[1] and lim[2] <= q1 <= lim[3]):
+            return False
+        if not config_clear(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1):
+            return False
+    return True
+
+
 def segments_valid(arm, ra, obstacles, radii, margins, lim, a, b, step, out) -> None:
     """Validity of the segments ``a[k] -> b[k]`` ((m, 2) [rad] each) into ``out`` (m,) bool,
     checked at ``count = max(1, ceil(span / step))`` samples after each start (``span`` the
     max-norm length): ``arm`` the arm's five floats
     (:attr:`~sharedtable.geometry.ArmGeometry.kernel_args`), ``lim`` the joint limits widened
     by 1e-12 rad (q1 low, high, q2 low, high), the rest as :func:`config_clear` takes them."""
-    bx, by, h, l1, l2 = arm
     for k in range(a.shape[0]):
-        a0, a1, b0, b1 = a[k, 0], a[k, 1], b[k, 0], b[k, 1]
-        d0, d1 = b0 - a0, b1 - a1
-        count = max(1, math.ceil(max(abs(d0), abs(d1)) / step))
-        ok = True
-        for i in range(1, count + 1):
-            f = i / count
-            q0, q1 = a0 + d0 * f, a1 + d1 * f
-            if not (lim[0] <= q0 <= lim[1] and lim[2] <= q1 <= lim[3]):
-                ok = False
-                break
-            if not config_clear(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1):
-                ok = False
-                break
-        out[k] = ok
+        out[k] = segment_ok(arm, ra, obstacles, radii, margins, lim, a[k, 0], a[k, 1], b[k, 0],
+                            b[k, 1], step)  # fmt: skip
 
 
-kernels.register(globals(), ("config_clear", "_to_links", "segments_valid"))
+def corner_cuts(arm, ra, obstacles, radii, margins, lim, path, cuts, step, cut_a, cut_b, done):
+    """One round of the exact planner's corner cutting (:meth:`ExactGridPlanner._cut_corners
+    <sharedtable.sim.planning.exact.ExactGridPlanner._cut_corners>`), corner by corner: for
+    each interior vertex ``p = path[k]`` ((m, 2) [rad]; neighbours ``a``, ``b``), the largest
+    fraction ``f`` of ``cuts`` (largest first) whose cut ``p + f (a - p) -> p + f (b - p)`` is
+    valid (:func:`segment_ok`, every ``step`` [rad]) gives ``cut_a[k - 1]``, ``cut_b[k - 1]``
+    and ``done[k - 1]`` (the same floats and choices as the vectorised round)."""
+    for k in range(1, path.shape[0] - 1):
+        p0, p1 = path[k, 0], path[k, 1]
+        u0, u1 = path[k - 1, 0] - p0, path[k - 1, 1] - p1
+        v0, v1 = path[k + 1, 0] - p0, path[k + 1, 1] - p1
+        for f in cuts:
+            a0, a1 = p0 + f * u0, p1 + f * u1
+            b0, b1 = p0 + f * v0, p1 + f * v1
+            if segment_ok(arm, ra, obstacles, radii, margins, lim, a0, a1, b0, b1, step):
+                cut_a[k - 1, 0], cut_a[k - 1, 1] = a0, a1
+                cut_b[k - 1, 0], cut_b[k - 1, 1] = b0, b1
+                done[k - 1] = True
+                break
+
+
+kernels.register(
+    globals(), ("config_clear", "_to_links", "segment_ok", "segments_valid", "corner_cuts")
+)

@@ -373,27 +373,7 @@ class ExactGridPlanner:
             inner = np.arange(1, len(path) - 1)
             if not inner.size:
                 break
-            p = path[inner]
-            cut_a, cut_b = p.copy(), p.copy()
-            done = np.zeros(inner.size, dtype=bool)
-            # The largest cut of every corner first (it usually holds after the first round),
-            # then every smaller one of the corners it did not suit, in one batch (they are
-            # short: a call per fraction costs more); each corner takes its largest valid cut.
-            for group in (self.CUTS[:1], self.CUTS[1:]):
-                todo = np.flatnonzero(~done)
-                if not todo.size:
-                    break
-                f = np.array(group)[:, None, None]
-                k = inner[todo]
-                a = path[k] + f * (path[k - 1] - path[k])  # (fractions, corners, 2)
-                b = path[k] + f * (path[k + 1] - path[k])
-                ok = self._segments_valid(a.reshape(-1, 2), b.reshape(-1, 2), strict, step=h)
-                ok = ok.reshape(len(group), todo.size)
-                hit = ok.any(0)
-                best = np.argmax(ok, axis=0)[hit]  # the first valid fraction, largest first
-                cut_a[todo[hit]] = a[best, np.flatnonzero(hit)]
-                cut_b[todo[hit]] = b[best, np.flatnonzero(hit)]
-                done[todo[hit]] = True
+            cut_a, cut_b, done = self._corner_cuts(path, strict, h)
             if not done.any():
                 break
             pieces = [path[:1]]
@@ -402,3 +382,37 @@ class ExactGridPlanner:
             pieces.append(path[-1:])
             path = np.concatenate(pieces)
         return path
+
+    def _corner_cuts(self, path: np.ndarray, strict, h: float):
+        """One round's cuts of the interior vertices of ``path``: the two ends of each
+        vertex's largest valid cut (checked every ``h`` [rad] by ``strict``), (m - 2, 2)
+        each, and which vertices have one. Compiled, corner by corner in one kernel
+        (:func:`~sharedtable.sim.planning.dense.corner_cuts`, the same floats and choices)."""
+        p = path[1:-1]
+        cut_a, cut_b = p.copy(), p.copy()
+        done = np.zeros(len(p), dtype=bool)
+        if kernels.compiled():
+            arm, lim = strict.arm.kernel_args, strict.dense_limits
+            dense.corner_cuts(arm, *strict.dense_args, lim, np.ascontiguousarray(path),
+                              self.CUTS, h, cut_a, cut_b, done)  # fmt: skip
+            return cut_a, cut_b, done
+        inner = np.arange(1, len(path) - 1)
+        # The largest cut of every corner first (it usually holds after the first round), then
+        # every smaller one of the corners it did not suit, in one batch (they are short: a
+        # call per fraction costs more); each corner takes its largest valid cut.
+        for group in (self.CUTS[:1], self.CUTS[1:]):
+            todo = np.flatnonzero(~done)
+            if not todo.size:
+                break
+            f = np.array(group)[:, None, None]
+            k = inner[todo]
+            a = path[k] + f * (path[k - 1] - path[k])  # (fractions, corners, 2)
+            b = path[k] + f * (path[k + 1] - path[k])
+            ok = self._segments_valid(a.reshape(-1, 2), b.reshape(-1, 2), strict, step=h)
+            ok = ok.reshape(len(group), todo.size)
+            hit = ok.any(0)
+            best = np.argmax(ok, axis=0)[hit]  # the first valid fraction, largest first
+            cut_a[todo[hit]] = a[best, np.flatnonzero(hit)]
+            cut_b[todo[hit]] = b[best, np.flatnonzero(hit)]
+            done[todo[hit]] = True
+        return cut_a, cut_b, done
