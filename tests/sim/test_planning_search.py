@@ -206,6 +206,47 @@ def test_compiled_corner_cuts_give_the_vectorised_cuts(compiled, arms):
     assert 0.1 < done.mean() < 0.95  # some corners cut, some not
 
 
+def test_compiled_relaxation_gives_the_vectorised_paths(compiled, arms):
+    """Vertex relaxation vertex by vertex in the kernels: the same paths, bit for bit, as the
+    vectorised passes, on seeded random paths (valid and not) and on the planner's own grid
+    paths of blocked queries."""
+    g, robot, human = arms
+    rng = np.random.default_rng(35)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(120):
+        chk = ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02)
+        chk = AllOf([chk, rest]) if k % 2 else chk
+        steps = rng.normal(size=(int(rng.integers(2, 14)), 2)) * (0.05, 0.2, 0.5)[k % 3]
+        cases.append((np.cumsum(steps, axis=0) + _random_q(robot, rng), chk))
+    for start, goal, chk in _blocked(robot, human, rest, rng, 12):
+        path = planner._grid_path(start, goal, chk)
+        if path is not None:
+            cases.append((path, chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._relax(path, chk) for path, chk in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._relax(path, chk) for path, chk in cases]
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(got, expected, strict=True))
+    pairs = zip(expected, cases, strict=True)
+    moved = [len(a) != len(p) or a.tobytes() != p.tobytes() for a, (p, _) in pairs]
+    assert 0.2 < np.mean(moved) < 1.0
+
+
+def _blocked(robot, human, rest, rng, n):
+    """Seeded queries of the robot that need a grid search (the straight line blocked)."""
+    out = []
+    while len(out) < n:
+        chk = AllOf([ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02), rest])
+        start, goal = _random_q(robot, rng), _random_q(robot, rng)
+        if chk.valid(*start) and chk.valid(*goal) and not chk.segment_valid(start, goal, 0.02):
+            out.append((start, goal, chk))
+    return out
+
+
 def test_compiled_maps_give_numpys_free_nodes_and_components(compiled, arms):
     g, robot, human = arms
     rng = np.random.default_rng(33)

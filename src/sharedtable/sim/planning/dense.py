@@ -105,6 +105,64 @@ def corner_cuts(arm, ra, obstacles, radii, margins, lim, path, cuts, step, cut_a
                 break
 
 
+def relax_pass(arm, ra, obstacles, radii, margins, lim, path, step) -> bool:
+    """One pass of the exact planner's vertex relaxation (:meth:`ExactGridPlanner._relax
+    <sharedtable.sim.planning.exact.ExactGridPlanner._relax>`) on ``path`` ((m, 2) [rad], in
+    place), vertex by vertex: ``p = path[k]`` moves to the first of ``p + alpha (mid - p)``
+    (``mid`` its neighbours' midpoint; alpha = 1, 1/2, 1/4, 1/8, up to the first
+    ``numpy.allclose`` to ``p``) whose two segments are valid, if its predecessor itself is
+    valid (:func:`segment_ok`, every ``step`` [rad]). Returns whether a vertex moved (the
+    same floats and choices as the vectorised pass)."""
+    moved = False
+    for k in range(1, path.shape[0] - 1):
+        x0, x1 = path[k - 1, 0], path[k - 1, 1]
+        z0, z1 = path[k + 1, 0], path[k + 1, 1]
+        p0, p1 = path[k, 0], path[k, 1]
+        m0, m1 = 0.5 * (x0 + z0), 0.5 * (x1 + z1)
+        here = -1  # is path[k - 1] valid (-1: not asked yet)
+        for alpha in (1.0, 0.5, 0.25, 0.125):
+            c0, c1 = p0 + alpha * (m0 - p0), p1 + alpha * (m1 - p1)
+            if abs(c0 - p0) <= 1e-8 + 1e-5 * abs(p0) and abs(c1 - p1) <= 1e-8 + 1e-5 * abs(p1):
+                break  # numpy.allclose to p: this and the smaller pulls are no move
+            if here < 0:
+                here = 1 if segment_ok(arm, ra, obstacles, radii, margins, lim, x0, x1, x0, x1,
+                                       step) else 0  # fmt: skip
+            if here == 0:
+                break
+            if segment_ok(arm, ra, obstacles, radii, margins, lim, x0, x1, c0, c1, step) and (
+                segment_ok(arm, ra, obstacles, radii, margins, lim, c0, c1, z0, z1, step)
+            ):
+                path[k, 0], path[k, 1] = c0, c1
+                moved = True
+                break
+    return moved
+
+
+def needed_vertices(arm, ra, obstacles, radii, margins, lim, path, step, keep) -> int:
+    """The vertices of ``path`` ((m, 2) [rad]) to keep, into ``keep`` (m,) int, and how many:
+    greedily, a vertex goes when the last kept one sees the next one (:func:`segment_ok`,
+    every ``step`` [rad]); the ends stay."""
+    count, last = 1, 0
+    keep[0] = 0
+    for k in range(1, path.shape[0] - 1):
+        a0, a1, b0, b1 = path[last, 0], path[last, 1], path[k + 1, 0], path[k + 1, 1]
+        if not segment_ok(arm, ra, obstacles, radii, margins, lim, a0, a1, b0, b1, step):
+            keep[count] = k
+            count += 1
+            last = k
+    keep[count] = path.shape[0] - 1
+    return count + 1
+
+
 kernels.register(
-    globals(), ("config_clear", "_to_links", "segment_ok", "segments_valid", "corner_cuts")
+    globals(),
+    (
+        "config_clear",
+        "_to_links",
+        "segment_ok",
+        "segments_valid",
+        "corner_cuts",
+        "relax_pass",
+        "needed_vertices",
+    ),
 )

@@ -302,8 +302,13 @@ class ExactGridPlanner:
         """Pull each vertex towards its neighbours' midpoint (by 1, 1/2, 1/4 or 1/8 of the way:
         the first whose two segments are valid), then drop vertices whose neighbours see each
         other; repeat while something moves. The candidates of one vertex, and the drop tests
-        of consecutive kept vertices, are checked in one vectorised call each."""
+        of consecutive kept vertices, are checked in one vectorised call each (compiled: a
+        pass vertex by vertex in one kernel, :func:`~sharedtable.sim.planning.dense.relax_pass`
+        and :func:`~sharedtable.sim.planning.dense.needed_vertices`, the same floats and
+        choices)."""
         path = path.copy()
+        if kernels.compiled():
+            return self._relax_compiled(np.ascontiguousarray(path, dtype=float), checker)
         for _ in range(self.relax_passes):
             moved = False
             for k in range(1, len(path) - 1):
@@ -323,6 +328,17 @@ class ExactGridPlanner:
                     moved = True
             if len(path) > 2:
                 path = path[self._needed(path, checker)]
+            if not moved:
+                break
+        return path
+
+    def _relax_compiled(self, path: np.ndarray, checker) -> np.ndarray:
+        args = (checker.arm.kernel_args, *checker.dense_args, checker.dense_limits)
+        for _ in range(self.relax_passes):
+            moved = dense.relax_pass(*args, path, self.step)
+            if len(path) > 2:
+                keep = np.empty(len(path), dtype=np.int64)
+                path = path[keep[: dense.needed_vertices(*args, path, self.step, keep)]]
             if not moved:
                 break
         return path
