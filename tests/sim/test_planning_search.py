@@ -236,6 +236,37 @@ def test_compiled_relaxation_gives_the_vectorised_paths(compiled, arms):
     assert 0.2 < np.mean(moved) < 1.0
 
 
+def test_compiled_shortcuts_give_the_vectorised_paths(compiled, arms):
+    """Greedy shortcutting in one kernel: the same vertices (or the same failure) as the
+    batched far-end-first search, on seeded random paths and the planner's grid paths."""
+    g, robot, human = arms
+    rng = np.random.default_rng(36)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(150):
+        chk = ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02)
+        chk = AllOf([chk, rest]) if k % 2 else chk
+        steps = rng.normal(size=(int(rng.integers(2, 30)), 2)) * (0.02, 0.1, 0.4)[k % 3]
+        cases.append((np.cumsum(steps, axis=0) + _random_q(robot, rng), chk))
+    for start, goal, chk in _blocked(robot, human, rest, rng, 12):
+        path = planner._grid_path(start, goal, chk)
+        if path is not None:
+            cases.append((path, chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._shortcut(path, chk) for path, chk in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._shortcut(path, chk) for path, chk in cases]
+    for a, b in zip(got, expected, strict=True):
+        assert (a is None and b is None) or a.tobytes() == b.tobytes()
+    failed = np.mean([b is None for b in expected])
+    pairs = zip(expected, cases, strict=True)
+    shortened = np.mean([b is not None and len(b) < len(p) for b, (p, _) in pairs])
+    assert 0.05 < failed < 0.9 and shortened > 0.05
+
+
 def _blocked(robot, human, rest, rng, n):
     """Seeded queries of the robot that need a grid search (the straight line blocked)."""
     out = []

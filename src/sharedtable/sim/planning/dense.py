@@ -154,6 +154,25 @@ def needed_vertices(arm, ra, obstacles, radii, margins, lim, path, step, keep) -
     return count + 1
 
 
+def shortcut_vertices(arm, ra, obstacles, radii, margins, lim, path, step, keep) -> int:
+    """Greedy shortcutting of ``path`` ((m, 2) [rad]): from each kept vertex on to the farthest
+    one it sees (:func:`segment_ok`, every ``step`` [rad]), into ``keep`` (m,) int; returns
+    how many are kept, or 0 when some kept vertex sees none after it."""
+    count, i, last = 1, 0, path.shape[0] - 1
+    keep[0] = 0
+    while i < last:
+        j = last
+        while j > i and not segment_ok(arm, ra, obstacles, radii, margins, lim, path[i, 0],
+                                       path[i, 1], path[j, 0], path[j, 1], step):  # fmt: skip
+            j -= 1
+        if j == i:
+            return 0
+        keep[count] = j
+        count += 1
+        i = j
+    return count
+
+
 kernels.register(
     globals(),
     (
@@ -164,5 +183,6 @@ kernels.register(
         "corner_cuts",
         "relax_pass",
         "needed_vertices",
+        "shortcut_vertices",
     ),
 )

@@ -269,7 +269,15 @@ class ExactGridPlanner:
         return ok
 
     def _shortcut(self, path: np.ndarray, checker) -> np.ndarray | None:
-        """Greedy shortcutting: from each kept vertex, on to the farthest one it sees."""
+        """Greedy shortcutting: from each kept vertex, on to the farthest one it sees
+        (compiled: in one kernel, :func:`~sharedtable.sim.planning.dense.shortcut_vertices`,
+        the same vertices)."""
+        if kernels.compiled():
+            path = np.ascontiguousarray(path, dtype=float)
+            keep = np.empty(len(path), dtype=np.int64)
+            args = (checker.arm.kernel_args, *checker.dense_args, checker.dense_limits)
+            count = dense.shortcut_vertices(*args, path, self.step, keep)
+            return path[keep[:count]] if count else None
         out = [path[0]]
         i = 0
         last = len(path) - 1
