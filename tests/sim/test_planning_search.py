@@ -267,6 +267,37 @@ def test_compiled_shortcuts_give_the_vectorised_paths(compiled, arms):
     assert 0.05 < failed < 0.9 and shortened > 0.05
 
 
+def test_compiled_visible_nodes_are_the_interpreted_ones(compiled, arms):
+    """The search ends' visible nodes in one kernel: the same nodes as the interpreted rule
+    (bound, else safe stepping), from starts near and far from the obstacle, both arms."""
+    g, robot, human = arms
+    rng = np.random.default_rng(37)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(80):
+        if k % 2:
+            chk = AllOf([ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02), rest])
+        else:
+            chk = ArmObstacleChecker(human, robot, _random_q(robot, rng), 0.0)
+        q = _random_q(chk.arm, rng)
+        chk = chk.relaxed_for(q)
+        gm = _compute_grid_map(chk.key, 96)
+        cand = gm.grid.near(q, 3.01 * gm.grid.cell)
+        cases.append((q, cand[gm.free[cand]], gm, chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._visible(*case) for case in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._visible(*case) for case in cases]
+    assert all(a.tolist() == b.tolist() for a, b in zip(got, expected, strict=True))
+    seen = np.array(
+        [len(b) / max(1, len(c)) for b, (_, c, _, _) in zip(expected, cases, strict=True)]
+    )
+    assert 0.2 < seen.mean() < 0.98
+
+
 def _blocked(robot, human, rest, rng, n):
     """Seeded queries of the robot that need a grid search (the straight line blocked)."""
     out = []

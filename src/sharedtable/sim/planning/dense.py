@@ -173,6 +173,28 @@ def shortcut_vertices(arm, ra, obstacles, radii, margins, lim, path, step, keep)
     return count
 
 
+def visible_nodes(arm, limits, obstacles, q0, q1, s_q, nodes, bound, step, inside, sure, out):
+    """Which of ``nodes`` ((k, 2) [rad]) the configuration ``(q0, q1)`` [rad] (slack ``s_q``
+    [m]) sees in a straight valid line, into ``out`` (k,) bool: the rule of
+    :meth:`ExactGridPlanner._visible <sharedtable.sim.planning.exact.ExactGridPlanner._visible>`
+    with its floats (valid without stepping where both ends lie ``inside`` [rad] within the
+    joint ``limits`` and ``s_q + bound[k] - L`` exceeds ``sure`` [m], ``bound`` the nodes'
+    slack bounds; else by safe stepping, :func:`sharedtable.kernels.segment_valid`)."""
+    lo0, hi0, lo1, hi1 = limits
+    l1, l2 = arm[3], arm[4]
+    q_inside = q0 > lo0 + inside and q0 < hi0 - inside and q1 > lo1 + inside and q1 < hi1 - inside
+    for k in range(nodes.shape[0]):
+        n0, n1 = nodes[k, 0], nodes[k, 1]
+        reach = (l1 + l2) * abs(n0 - q0) + l2 * abs(n1 - q1)
+        ok = (
+            q_inside
+            and n0 > lo0 + inside and n0 < hi0 - inside and n1 > lo1 + inside and n1 < hi1 - inside
+            and s_q >= 0.0
+            and s_q + bound[k] - reach > sure
+        )  # fmt: skip
+        out[k] = ok or kernels.segment_valid(arm, limits, obstacles, q0, q1, n0, n1, step, s_q)
+
+
 kernels.register(
     globals(),
     (
@@ -184,5 +206,6 @@ kernels.register(
         "relax_pass",
         "needed_vertices",
         "shortcut_vertices",
+        "visible_nodes",
     ),
 )

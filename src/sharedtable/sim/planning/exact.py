@@ -218,10 +218,18 @@ class ExactGridPlanner:
         all of it is valid if ``s_q + s_n - L`` is positive (by more than round-off; ``s_n``
         from the map's :attr:`~GridMap.slack_bound`), with both ends inside the joint limits:
         every sample of the stepping would be valid. Only the other candidates are stepped,
-        from the start's slack computed once.
+        from the start's slack computed once (compiled: all in one kernel,
+        :func:`~sharedtable.sim.planning.dense.visible_nodes`, the same floats).
         """
         nodes = gm.grid.nodes[cand]
         s_q = checker.slack(float(q[0]), float(q[1]))
+        if kernels.compiled():
+            out = np.empty(len(cand), dtype=bool)
+            ends = (checker.arm.kernel_args, checker.kernel_limits, checker.kernel_obstacles)
+            bound = gm.slack_bound[cand]
+            dense.visible_nodes(*ends, float(q[0]), float(q[1]), s_q, nodes, bound, self.step,
+                                _INSIDE_RAD, _SURE_M, out)  # fmt: skip
+            return cand[out]
         arm, lim = checker.arm, checker.arm.limits
         dq = np.abs(nodes - q)
         reach = (arm.link1 + arm.link2) * dq[:, 0] + arm.link2 * dq[:, 1]
