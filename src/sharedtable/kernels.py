@@ -293,10 +293,71 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     return steps, t, rclock, hclock, low
 
 
+def path_rate(ts, xs, ys, w1, w2, t) -> float:
+    """The largest ``w1 |dq1/dt| + w2 |dq2/dt|`` [m/s] on a time-parameterised joint path
+    (:func:`path_at`'s arguments) from time ``t`` [s] on:
+    :meth:`sharedtable.sim.trajectory.Trajectory.rate_bound` (the same floats)."""
+    n = len(ts)
+    lo, hi = 1, n  # bisect_left(ts, t, 1)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if ts[mid] < t:
+            lo = mid + 1
+        else:
+            hi = mid
+    rate = 0.0
+    for k in range(lo, n):
+        dt = ts[k] - ts[k - 1]
+        if dt > 0.0:
+            x = (w1 * abs(xs[k] - xs[k - 1]) + w2 * abs(ys[k] - ys[k - 1])) / dt
+            if x > rate:  # max(rate, x)
+                rate = x
+    return rate
+
+
+def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
+               h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
+               known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen):  # fmt: skip
+    """The whole arithmetic of :func:`sharedtable.sim.leap.ordinary_steps` (see there): the
+    per-step reach of each arm on its path (:func:`path_rate` times ``dt`` [s], with a
+    relative margin of 1e-6), how far each stands from its path's point at its clock, the
+    allowance of the last measured clearance ``known`` [m] (when ``has_last``: measured with
+    the arms at the ``*_then`` configurations [rad]), then :func:`run_ahead`, and the arms'
+    configurations after it [rad]. Arguments otherwise as :func:`run_ahead` takes them.
+
+    Returns ``(steps, t, robot clock, human clock, least clearance, rq1, rq2, hq1, hq2)``.
+    """
+    rw1, rw2, hw1, hw2 = rarm[3] + rarm[4], rarm[4], harm[3] + harm[4], harm[4]
+    reach, dev_r, dev_h = 0.0, 0.0, 0.0
+    if r_on:
+        reach += path_rate(rpath[0], rpath[1], rpath[2], rw1, rw2, rclock) * dt * (1.0 + 1e-6)
+        p1, p2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
+        dev_r = rw1 * abs(p1 - rq1) + rw2 * abs(p2 - rq2)
+    if h_on:
+        reach += path_rate(hpath[0], hpath[1], hpath[2], hw1, hw2, hclock) * dt * (1.0 + 1e-6)
+        p1, p2 = path_at(hpath[0], hpath[1], hpath[2], hclock)
+        dev_h = hw1 * abs(p1 - hq1) + hw2 * abs(p2 - hq2)
+    spare = slack
+    if has_last:  # the allowance for the arms' motions since ``known`` was measured
+        moved_r = rw1 * abs(rq1 - rq1_then) + rw2 * abs(rq2 - rq2_then)
+        moved_h = hw1 * abs(hq1 - hq1_then) + hw2 * abs(hq2 - hq2_then)
+        spare += moved_r + moved_h + dev_r + dev_h
+    steps, t, rclock, hclock, low = run_ahead(
+        rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
+        h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r, known,
+        min_seen,
+    )  # fmt: skip
+    if r_on:
+        rq1, rq2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
+    if h_on:
+        hq1, hq2 = path_at(hpath[0], hpath[1], hpath[2], hclock)
+    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2
+
+
 _KERNELS = ("segment_distance", "arm_links", "links_distance", "arm_to_links_distance")
 _KERNELS += ("arm_distance", "obstacles_slack")
 _KERNELS += ("segment_valid", "_unit", "segment_distance_pre", "distances_to_links")
-_KERNELS += ("path_at", "run_ahead")
+_KERNELS += ("path_at", "run_ahead", "path_rate", "leap_ahead")
 interpreted = {name: globals()[name] for name in _KERNELS}  # the reference functions
 # Every module's kernels: (its namespace, their names); others join by :func:`register`.
 _MODULES: list[tuple[dict, tuple[str, ...]]] = [(globals(), _KERNELS)]

@@ -221,6 +221,27 @@ def test_path_at_is_trajectory_at(compiled):
             assert tuple(_bits(v) for v in got) == tuple(_bits(v) for v in expected)
 
 
+def test_path_rate_is_trajectory_rate_bound(compiled):
+    """The leap's kernel bounds an arm's speed along a path as :meth:`Trajectory.rate_bound`
+    does, interpreted on the lists and compiled on the arrays, to the bit."""
+    from sharedtable.sim.trajectory import Trajectory
+
+    rng = np.random.default_rng(24)
+    for k in range(200):
+        path = rng.uniform(-3.0, 3.0, size=(int(rng.integers(2, 9)), 2))
+        if k % 4 == 0:
+            path[2 % len(path)] = path[1]  # a zero-length segment
+        traj = Trajectory(path, 1.3)
+        arrays = traj.kernel_path()
+        lists = (traj._t, [p[0] for p in traj._p], [p[1] for p in traj._p])
+        w1, w2 = rng.uniform(0.1, 1.0, size=2)
+        for t in [*rng.uniform(-0.1, traj.duration + 0.1, size=20), 0.0, *traj.times]:
+            expected = traj.rate_bound(float(w1), float(w2), float(t))
+            assert PY["path_rate"](*lists, float(w1), float(w2), float(t)) == expected
+            got = compiled.path_rate(*arrays, float(w1), float(w2), float(t))
+            assert _bits(got) == _bits(expected)
+
+
 def test_a_numba_that_cannot_cache_leaves_the_kernels_interpreted():
     """``numba.njit(cache=True)`` raises RuntimeError when it finds nowhere to write its
     cache; the simulator then runs interpreted, with a warning, instead of failing."""

@@ -18,14 +18,16 @@ clocks are added one step at a time, the arms stand where the same
 decision is taken on the same floats.
 
 Most steps need no clearance at all. No point of an arm moves farther than
-``(l1 + l2)|dq1| + l2|dq2|`` for a joint change ``dq``, so along a trajectory at most
-:func:`step_reach` per control step, and from a step whose clearance is known exactly (computed
-in the run, or measured by the control step just executed) the next ``k`` steps' clearances lie
-within ``k`` times the two arms' reaches of it. They are skipped while that keeps them strictly
-inside the quiet interval and no lower than the smallest clearance seen so far (so the
-monitor's minimum is unchanged), with :data:`SLACK_M` to spare for round-off; otherwise the
-step's clearance is computed exactly (:func:`~sharedtable.geometry.arm_clearance`'s floats,
-by :func:`sharedtable.kernels.arm_distance`).
+``(l1 + l2)|dq1| + l2|dq2|`` for a joint change ``dq``, so along a trajectory at most its
+:meth:`~sharedtable.sim.trajectory.Trajectory.rate_bound` times the control step (with a
+relative margin of 1e-6 for round-off) per step, and from a step whose clearance is known
+exactly (computed in the run, or measured by the control step just executed) the next ``k``
+steps' clearances lie within ``k`` times the two arms' reaches of it. They are skipped while
+that keeps them strictly inside the quiet interval and no lower than the smallest clearance
+seen so far (so the monitor's minimum is unchanged), with :data:`SLACK_M` to spare for
+round-off; otherwise the step's clearance is computed exactly
+(:func:`~sharedtable.geometry.arm_clearance`'s floats, by
+:func:`sharedtable.kernels.arm_distance`).
 """
 
 from __future__ import annotations
@@ -36,7 +38,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from sharedtable import kernels
-from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.motion import ArmMotion, Coast
 from sharedtable.sim.trajectory import Trajectory
 
@@ -57,18 +58,6 @@ class Leap:
     robot_q: tuple[float, float]  # [rad] the robot's configuration after them
     human_q: tuple[float, float]  # [rad] the human's
     min_clearance_m: float  # [m] the smallest clearance the monitor observed in them
-
-
-def step_reach(arm: ArmGeometry, traj: Trajectory, clock_s: float, dt: float) -> float:
-    """[m] how far any point of ``arm`` moves at most in one control step ``dt`` [s] along
-    ``traj`` from its time ``clock_s`` [s] on, with a relative margin for round-off."""
-    rate = traj.rate_bound(arm.link1 + arm.link2, arm.link2, clock_s)
-    return rate * dt * (1.0 + 1e-6)
-
-
-def _moved(arm: ArmGeometry, qa: tuple[float, float], qb: tuple[float, float]) -> float:
-    """[m] how far any point of ``arm`` is at most between two configurations [rad]."""
-    return (arm.link1 + arm.link2) * abs(qb[0] - qa[0]) + arm.link2 * abs(qb[1] - qa[1])
 
 
 def ordinary_steps(
@@ -109,7 +98,6 @@ def ordinary_steps(
         None when the very next step is an event, else the :class:`Leap`.
     """
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
-    hi = band[1]
     until = min(max_time_s, rc.until_time_s, hc.until_time_s)
     r_end = rc.end_s - _END_S if rc.advances else math.inf
     h_end = hc.end_s - _END_S if hc.advances else math.inf
@@ -117,32 +105,24 @@ def ordinary_steps(
     h_dt = dt if hc.advances else 0.0
     rtraj, htraj = rc.traj, hc.traj
     rarm, harm = rob.arm, hum.arm
-    t, rclock, hclock = time_s, rc.clock_s, hc.clock_s
     # Per step the clearance changes by at most the moving arms' reaches, plus ``spare``: how
     # far the arms stood from where ``known`` was measured beyond that, and round-off. An arm
-    # off its trajectory's point at its clock is covered too (the bound does not assume it is on).
-    reach, dev_r, dev_h = 0.0, 0.0, 0.0
-    if rtraj:
-        reach += step_reach(rarm, rtraj, rclock, dt)
-        dev_r = _moved(rarm, rob.q, rtraj.at(rclock))
-    if htraj:
-        reach += step_reach(harm, htraj, hclock, dt)
-        dev_h = _moved(harm, hum.q, htraj.at(hclock))
-    known = math.nan  # the last exactly computed clearance
-    spare = SLACK_M
-    if last is not None:  # measured before the arms' last motions
+    # off its trajectory's point at its clock is covered too (the bound does not assume it is
+    # on). All of it in one kernel (:func:`sharedtable.kernels.leap_ahead`), with the run.
+    if last is None:
+        known, (rq_then, hq_then) = math.nan, (rob.q, hum.q)
+    else:
         known, rq_then, hq_then = last
-        spare += _moved(rarm, rq_then, rob.q) + _moved(harm, hq_then, hum.q) + dev_r + dev_h
-    steps, t, rclock, hclock, low = kernels.run_ahead(
-        rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rclock,
+    steps, t, rclock, hclock, low, *qs = kernels.leap_ahead(
+        rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rc.clock_s,
         r_dt, r_end, rob.q[0], rob.q[1],
-        harm.kernel_args, (htraj or _NO_PATH).kernel_path(), htraj is not None, hclock,
+        harm.kernel_args, (htraj or _NO_PATH).kernel_path(), htraj is not None, hc.clock_s,
         h_dt, h_end, hum.q[0], hum.q[1],
-        (rarm.radius, harm.radius), (lo, hi), t, dt, until, HORIZON_STEPS, reach, SLACK_M,
-        spare, dev_r, known, min_seen_m,
+        (rarm.radius, harm.radius), (lo, band[1]), time_s, dt, until, HORIZON_STEPS, SLACK_M,
+        last is not None, known, rq_then[0], rq_then[1], hq_then[0], hq_then[1], min_seen_m,
     )  # fmt: skip
     if steps == 0:
         return None
-    rq = rtraj.at(rclock) if rtraj else rob.q
-    hq = htraj.at(hclock) if htraj else hum.q
+    rq = (qs[0], qs[1]) if rtraj else rob.q
+    hq = (qs[2], qs[3]) if htraj else hum.q
     return Leap(steps, t, rclock, hclock, rq, hq, low)
