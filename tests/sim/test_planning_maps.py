@@ -367,6 +367,30 @@ def test_rows_apart_only_where_the_component_test_rejects(arms):
     assert len(rejected) > 30 and np.mean(rejected) > 0.5
 
 
+@settings(max_examples=80, deadline=None)
+@given(
+    st.sampled_from(list(Owner)),
+    st.lists(st.floats(0.0, 1.0), min_size=6, max_size=6),
+    st.sampled_from([0.0, 0.005, 0.02, 0.08]),
+)
+def test_rows_apart_never_separates_connected_ends(arms, owner, u, margin):
+    """Property: wherever the row test says apart, the map's component test says the ends'
+    free nodes share no component (any obstacle pose, ends and margin)."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+
+    def span(a, x, y):  # the point (x, y) of the unit square in ``a``'s joint limits
+        return a.limits[:, 0] + np.array([x, y]) * (a.limits[:, 1] - a.limits[:, 0])
+
+    chk = ArmObstacleChecker(arm, other, span(other, *u[:2]), margin)
+    gm = grid_map(chk.key, N)
+    planner = ExactGridPlanner()
+    ends = [span(arm, *u[2:4]), span(arm, *u[4:])]
+    if rows_apart(chk.key, N, *(planner._close(q, gm.grid, chk) for q in ends)):
+        close = [planner._close_free(q, gm, chk) for q in ends]
+        assert not (close[0].size and close[1].size and gm.connected(*close))
+
+
 def test_planner_answers_a_split_query_without_building_its_map(arms):
     """A query whose ends a blocked row separates gets ``no-path`` without a map, the answer
     the map would give (the planner on the same query after the map is built)."""
