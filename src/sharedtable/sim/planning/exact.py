@@ -2,13 +2,18 @@
 
 1. If the straight joint-space segment start -> goal is collision-free, it is the optimum.
 2. Else the configuration space is gridded (``grid`` x ``grid`` cells over the joint limits,
-   :mod:`~sharedtable.sim.planning.grid`), the collision map of the obstacle is taken from the
-   per-pose cache (:mod:`~sharedtable.sim.planning.maps`), a query whose start and goal lie in
-   different connected components of the free grid is rejected at once, and otherwise Dijkstra
-   (scipy.sparse.csgraph) finds the shortest 16-connected grid path.
-3. The grid path is shortened greedily (farthest collision-free shortcut, checked densely) and
-   its vertices are relaxed towards their neighbours' midpoint while the path stays free, which
-   removes the grid's direction bias.
+   :mod:`~sharedtable.sim.planning.grid`); a query whose ends a wholly blocked grid row
+   separates is rejected without a collision map
+   (:func:`~sharedtable.sim.planning.maps.rows_apart`); else the map of the obstacle is
+   taken from the per-pose cache (:mod:`~sharedtable.sim.planning.maps`), a query whose
+   start and goal lie in different connected components of the free grid is rejected at
+   once, and otherwise A* that stops at the goal (:mod:`~sharedtable.sim.planning.search`)
+   finds a shortest 16-connected grid path, whose edges are then checked densely and
+   repaired where they clip the obstacle.
+3. The grid path is shortened greedily (farthest collision-free shortcut, checked densely), its
+   vertices are relaxed towards their neighbours' midpoint while the path stays free, which
+   removes the grid's direction bias, and its corners are cut (``refine_rounds``). Compiled,
+   each of these steps is one kernel pass (:mod:`~sharedtable.sim.planning.dense`).
 
 The planner is a pure function of (start, goal, the checker's ``key``, its own parameters), so
 whole results are cached too: the robot re-plans the same blocked query every
