@@ -96,7 +96,7 @@ _INSIDE_RAD = 1e-9
 
 
 class ExactGridPlanner:
-    """Straight line, else grid Dijkstra + shortcut + relaxation (see module docstring).
+    """Straight line, else grid A* + shortcut + relaxation + corner cuts (see module docstring).
 
     Args:
         grid: cells per joint.
