@@ -18,7 +18,7 @@ from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, obstacle_checker
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid, grid_links
-from sharedtable.sim.planning.maps import PoseDistances, grid_map
+from sharedtable.sim.planning.maps import PoseDistances, grid_map, has_grid_map, rows_apart
 
 N = 96
 
@@ -140,6 +140,22 @@ def test_scalar_fk_gives_the_vectorised_fk_floats(arms):
             assert arm.fk(q).tolist() == [list(p) for p in arm.points(*q)]
 
 
+def test_obstacle_links_from_the_scalar_fk_are_the_vectorised_ones(arms):
+    """A checker's and a pose's obstacle links (5, 2), built from the scalar FK's floats, are
+    bit for bit those built from the vectorised FK as first written."""
+    g, robot, human = arms
+    rng = np.random.default_rng(15)
+    for other, arm in ((human, robot), (robot, human)):
+        for _ in range(300):
+            q = random_q(other, rng)
+            pts = other.fk(q)
+            d2 = pts[1:] - pts[:2]
+            expected = np.array([*pts[:2].T, *d2.T, np.sum(d2 * d2, -1)])
+            assert ArmObstacleChecker(arm, other, q, 0.02)._obs_np.tobytes() == expected.tobytes()
+            pose = PoseDistances(arm, other, tuple(map(float, q)), N)
+            assert pose._obstacle.tobytes() == expected.tobytes()
+
+
 def test_checker_clearance_is_capsule_clearance(arms):
     g, robot, human = arms
     rng = np.random.default_rng(2)
@@ -222,7 +238,8 @@ def test_row_bounded_distances_give_the_full_maps(arms, owner, u0, u1, margins):
     pd = PoseDistances(arm, other, q_other, N)
     for m in [*margins, 0.02, 0.0]:
         assert np.array_equal(pd.free(m), full >= m)
-    assert np.all(pd.elbow_bound <= np.nanmin(pd._link2, axis=1, initial=np.inf))
+    done = pd._done  # the rows whose link-2 distances were computed
+    assert np.all(pd.elbow_bound[done] <= np.min(pd._link2[done], axis=1, initial=np.inf))
 
 
 def test_row_bound_spares_most_rows(arms):
@@ -297,6 +314,143 @@ def test_component_test_agrees_with_dijkstra(arms):
         pairs = {(int(a), int(b)) for a, b in zip(gm.labels[free], ref[free], strict=True)}
         assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
     assert split  # some poses do split the free space
+
+
+def _near_reference(grid, q, reach):
+    """The nodes near ``q`` as first written: numpy's test on every value of each axis."""
+    i = np.flatnonzero(np.abs(grid.axes[0] - q[0]) <= reach[0])
+    j = np.flatnonzero(np.abs(grid.axes[1] - q[1]) <= reach[1])
+    return (i[:, None] * grid.n + j[None, :]).ravel()
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(-4.0, 4.0),
+    st.floats(-4.0, 4.0),
+    st.sampled_from([0.0, 0.5, 1.0, 2.01, 5.0]),
+    st.sampled_from([N, 17]),
+)
+def test_near_nodes_by_window_equal_testing_every_axis_value(arms, x0, x1, cells, n):
+    g, robot, human = arms
+    grid = config_grid(tuple(map(tuple, robot.limits)), n)
+    q, reach = np.array([x0, x1]), cells * grid.cell
+    got = grid.near(q, reach)
+    assert np.array_equal(got, _near_reference(grid, q, reach))
+    on_node = grid.nodes[int(np.clip(round((x0 - grid.axes[0][0]) / grid.cell[0]), 0, n - 1)) * n]
+    assert np.array_equal(grid.near(on_node, reach), _near_reference(grid, on_node, reach))
+
+
+def test_rows_apart_only_where_the_component_test_rejects(arms):
+    """A blocked row between the ends (:func:`rows_apart`) is a proof of the map's verdict:
+    on seeded queries of both arms, with and without the rest pose's constraint, it never
+    says apart where the map connects the ends' free nodes, and it decides most of the
+    queries the map rejects."""
+    g, robot, human = arms
+    rng = np.random.default_rng(41)
+    planner = ExactGridPlanner()
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    verdicts = []
+    for k in range(300):
+        if k % 2:
+            chk = ArmObstacleChecker(human, robot, random_q(robot, rng), (0.0, 0.02)[k % 4 // 2])
+        else:
+            chk = AllOf([ArmObstacleChecker(robot, human, random_q(human, rng), 0.02), rest])
+        gm = grid_map(chk.key, N)
+        ends = [random_q(chk.arm, rng) for _ in range(2)]
+        near = [planner._close(q, gm.grid, chk) for q in ends]
+        close = [planner._close_free(q, gm, chk) for q in ends]
+        connected = bool(close[0].size and close[1].size and gm.connected(*close))
+        apart = rows_apart(chk.key, N, *near)
+        assert not (apart and connected)
+        verdicts.append((apart, connected))
+    rejected = [apart for apart, connected in verdicts if not connected]
+    assert len(rejected) > 30 and np.mean(rejected) > 0.5
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.sampled_from(list(Owner)),
+    st.lists(st.floats(0.0, 1.0), min_size=6, max_size=6),
+    st.sampled_from([0.0, 0.005, 0.02, 0.08]),
+)
+def test_rows_apart_never_separates_connected_ends(arms, owner, u, margin):
+    """Property: wherever the row test says apart, the map's component test says the ends'
+    free nodes share no component (any obstacle pose, ends and margin)."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+
+    def span(a, x, y):  # the point (x, y) of the unit square in ``a``'s joint limits
+        return a.limits[:, 0] + np.array([x, y]) * (a.limits[:, 1] - a.limits[:, 0])
+
+    chk = ArmObstacleChecker(arm, other, span(other, *u[:2]), margin)
+    gm = grid_map(chk.key, N)
+    planner = ExactGridPlanner()
+    ends = [span(arm, *u[2:4]), span(arm, *u[4:])]
+    if rows_apart(chk.key, N, *(planner._close(q, gm.grid, chk) for q in ends)):
+        close = [planner._close_free(q, gm, chk) for q in ends]
+        assert not (close[0].size and close[1].size and gm.connected(*close))
+
+
+def test_planner_answers_a_split_query_without_building_its_map(arms):
+    """A query whose ends a blocked row separates gets ``no-path`` without a map, the answer
+    the map would give (the planner on the same query after the map is built)."""
+    g, robot, human = arms
+    rng = np.random.default_rng(42)
+    planner = ExactGridPlanner()
+    seen = 0
+    for _ in range(200):
+        chk = ArmObstacleChecker(human, robot, random_q(robot, rng), 0.0)
+        start, goal = random_q(human, rng), random_q(human, rng)
+        grid = config_grid(tuple(map(tuple, human.limits)), N)
+        near = [planner._close(q, grid, chk) for q in (start, goal)]
+        if not (chk.valid(*start) and chk.valid(*goal)) or not rows_apart(chk.key, N, *near):
+            continue
+        clear_caches()
+        assert planner.plan(start, goal, chk).status == "no-path"
+        assert not has_grid_map(chk.key, N)
+        clear_caches()
+        grid_map(chk.key, N)
+        assert planner._grid_path(start, goal, chk) is None
+        seen += 1
+    assert seen >= 5
+
+
+def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layouts, monkeypatch):
+    """Every planning query of seeded hard episodes (both robots, the stochastic human) gets
+    the same status and the same path, bit for bit, whether the row test answers it or the
+    map does (the row test switched off), and the row test answers most of the no-paths."""
+    from sharedtable.sim.planning import exact
+    from sharedtable.sim.world import simulate_episode
+
+    asked = []
+    plan = ExactGridPlanner.plan
+
+    def spy(self, start, goal, checker, rng=None):
+        asked.append((self, np.array(start, dtype=float), np.array(goal, dtype=float), checker))
+        return plan(self, start, goal, checker, rng)
+
+    with monkeypatch.context() as m:
+        m.setattr(ExactGridPlanner, "plan", spy)
+        for robot in ("task-oriented", "supportive"):
+            simulate_episode(layouts["hard"], robot, "stochastic", "exact", 3)
+    proved = []
+    row_test = exact.rows_apart
+
+    def counted(*args):
+        proved.append(row_test(*args))
+        return proved[-1]
+
+    answers = {}
+    for name, test in (("rows", counted), ("map", lambda *args: False)):
+        clear_caches()
+        with monkeypatch.context() as m:
+            m.setattr(exact, "rows_apart", test)
+            answers[name] = [pl.plan(s, g, c) for pl, s, g, c in asked]
+    for a, b in zip(answers["rows"], answers["map"], strict=True):
+        assert a.status == b.status
+        assert (a.path is None and b.path is None) or a.path.tobytes() == b.path.tobytes()
+    no_paths = sum(r.status == "no-path" for r in answers["map"])
+    assert no_paths >= 5 and sum(proved) > no_paths / 2
 
 
 def test_grid_search_finds_the_shortest_valid_grid_path(arms):
@@ -376,6 +530,11 @@ def test_lru_cache_is_bounded_and_recent_first():
     for k in (1, 2, 1, 3, 2):
         cache.get(k, lambda k=k: calls.append(k) or k)
     assert calls == [1, 2, 3, 2] and len(cache) == 2
+    counts = (cache.hits, cache.misses)
+    assert 2 in cache and 3 in cache and 1 not in cache
+    assert (cache.hits, cache.misses) == counts  # asking is neither a hit nor a miss
+    cache.get(4, lambda: 4)  # evicts 3: asking did not make it recent
+    assert 3 not in cache and 2 in cache
     cache.clear()
     assert len(cache) == 0 and (cache.hits, cache.misses) == (0, 0)
 

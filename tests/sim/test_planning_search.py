@@ -180,6 +180,135 @@ def test_compiled_dense_checks_give_numpys_mask(compiled, arms):
     assert 0.2 < np.mean(np.concatenate(expected)) < 0.98
 
 
+def test_compiled_corner_cuts_give_the_vectorised_cuts(compiled, arms):
+    """One round of corner cutting corner by corner in the kernel: the same cut ends (bit for
+    bit) and the same corners cut as the batched numpy round, on seeded random paths."""
+    g, robot, human = arms
+    rng = np.random.default_rng(34)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    h = planner.step * planner.CUT_STEP_FRACTION
+    cases = []
+    for k in range(150):
+        chk = ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02)
+        chk = (AllOf([chk, rest]) if k % 2 else chk).tightened(0.001 * (k % 3))
+        path = np.cumsum(rng.normal(size=(int(rng.integers(3, 12)), 2)) * 0.3, axis=0)
+        cases.append((path + _random_q(robot, rng), chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._corner_cuts(path, chk, h) for path, chk in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._corner_cuts(path, chk, h) for path, chk in cases]
+    for a, b in zip(got, expected, strict=True):
+        assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b, strict=True))
+    done = np.concatenate([d for _, _, d in expected])
+    assert 0.1 < done.mean() < 0.95  # some corners cut, some not
+
+
+def test_compiled_relaxation_gives_the_vectorised_paths(compiled, arms):
+    """Vertex relaxation vertex by vertex in the kernels: the same paths, bit for bit, as the
+    vectorised passes, on seeded random paths (valid and not) and on the planner's own grid
+    paths of blocked queries."""
+    g, robot, human = arms
+    rng = np.random.default_rng(35)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(120):
+        chk = ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02)
+        chk = AllOf([chk, rest]) if k % 2 else chk
+        steps = rng.normal(size=(int(rng.integers(2, 14)), 2)) * (0.05, 0.2, 0.5)[k % 3]
+        cases.append((np.cumsum(steps, axis=0) + _random_q(robot, rng), chk))
+    for start, goal, chk in _blocked(robot, human, rest, rng, 12):
+        path = planner._grid_path(start, goal, chk)
+        if path is not None:
+            cases.append((path, chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._relax(path, chk) for path, chk in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._relax(path, chk) for path, chk in cases]
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(got, expected, strict=True))
+    pairs = zip(expected, cases, strict=True)
+    moved = [len(a) != len(p) or a.tobytes() != p.tobytes() for a, (p, _) in pairs]
+    assert 0.2 < np.mean(moved) < 1.0
+
+
+def test_compiled_shortcuts_give_the_vectorised_paths(compiled, arms):
+    """Greedy shortcutting in one kernel: the same vertices (or the same failure) as the
+    batched far-end-first search, on seeded random paths and the planner's grid paths."""
+    g, robot, human = arms
+    rng = np.random.default_rng(36)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(150):
+        chk = ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02)
+        chk = AllOf([chk, rest]) if k % 2 else chk
+        steps = rng.normal(size=(int(rng.integers(2, 30)), 2)) * (0.02, 0.1, 0.4)[k % 3]
+        cases.append((np.cumsum(steps, axis=0) + _random_q(robot, rng), chk))
+    for start, goal, chk in _blocked(robot, human, rest, rng, 12):
+        path = planner._grid_path(start, goal, chk)
+        if path is not None:
+            cases.append((path, chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._shortcut(path, chk) for path, chk in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._shortcut(path, chk) for path, chk in cases]
+    for a, b in zip(got, expected, strict=True):
+        assert (a is None and b is None) or a.tobytes() == b.tobytes()
+    failed = np.mean([b is None for b in expected])
+    pairs = zip(expected, cases, strict=True)
+    shortened = np.mean([b is not None and len(b) < len(p) for b, (p, _) in pairs])
+    assert 0.05 < failed < 0.9 and shortened > 0.05
+
+
+def test_compiled_visible_nodes_are_the_interpreted_ones(compiled, arms):
+    """The search ends' visible nodes in one kernel: the same nodes as the interpreted rule
+    (bound, else safe stepping), from starts near and far from the obstacle, both arms."""
+    g, robot, human = arms
+    rng = np.random.default_rng(37)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(80):
+        if k % 2:
+            chk = AllOf([ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02), rest])
+        else:
+            chk = ArmObstacleChecker(human, robot, _random_q(robot, rng), 0.0)
+        q = _random_q(chk.arm, rng)
+        chk = chk.relaxed_for(q)
+        gm = _compute_grid_map(chk.key, 96)
+        cand = gm.grid.near(q, 3.01 * gm.grid.cell)
+        cases.append((q, cand[gm.free[cand]], gm, chk))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [planner._visible(*case) for case in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = [planner._visible(*case) for case in cases]
+    assert all(a.tolist() == b.tolist() for a, b in zip(got, expected, strict=True))
+    seen = np.array(
+        [len(b) / max(1, len(c)) for b, (_, c, _, _) in zip(expected, cases, strict=True)]
+    )
+    assert 0.2 < seen.mean() < 0.98
+
+
+def _blocked(robot, human, rest, rng, n):
+    """Seeded queries of the robot that need a grid search (the straight line blocked)."""
+    out = []
+    while len(out) < n:
+        chk = AllOf([ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02), rest])
+        start, goal = _random_q(robot, rng), _random_q(robot, rng)
+        if chk.valid(*start) and chk.valid(*goal) and not chk.segment_valid(start, goal, 0.02):
+            out.append((start, goal, chk))
+    return out
+
+
 def test_compiled_maps_give_numpys_free_nodes_and_components(compiled, arms):
     g, robot, human = arms
     rng = np.random.default_rng(33)

@@ -115,10 +115,9 @@ class ArmObstacleChecker:
     @functools.cached_property
     def _obs_np(self) -> np.ndarray:
         """The obstacle's two links for :func:`segment_distance_to_links`, (5, 2 links): start x,
-        y [m], direction x, y [m] and squared length [m^2]."""
-        pts = self.other.fk(self.q_other)  # (3, 2): base, elbow, hand
-        d2 = pts[1:] - pts[:2]
-        return np.array([*pts[:2].T, *d2.T, np.sum(d2 * d2, -1)])
+        y [m], direction x, y [m] and squared length [m^2] (the scalar links' floats, which
+        are those of the vectorised FK and ``numpy.sum`` of the squared directions: tested)."""
+        return np.array([list(column) for column in zip(*self._obs_links, strict=True)])
 
     @functools.cached_property
     def dense_args(self) -> tuple:
@@ -254,11 +253,12 @@ class AllOf:
         self.checkers = checkers
         self.arm = checkers[0].arm
         self.margin = checkers[0].margin
+        self._key = tuple(k for c in checkers for k in c.key)
 
     @property
     def key(self) -> tuple[Constraint, ...]:
         """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
-        return tuple(k for c in self.checkers for k in c.key)
+        return self._key
 
     @functools.cached_property
     def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:

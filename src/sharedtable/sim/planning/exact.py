@@ -2,13 +2,18 @@
 
 1. If the straight joint-space segment start -> goal is collision-free, it is the optimum.
 2. Else the configuration space is gridded (``grid`` x ``grid`` cells over the joint limits,
-   :mod:`~sharedtable.sim.planning.grid`), the collision map of the obstacle is taken from the
-   per-pose cache (:mod:`~sharedtable.sim.planning.maps`), a query whose start and goal lie in
-   different connected components of the free grid is rejected at once, and otherwise Dijkstra
-   (scipy.sparse.csgraph) finds the shortest 16-connected grid path.
-3. The grid path is shortened greedily (farthest collision-free shortcut, checked densely) and
-   its vertices are relaxed towards their neighbours' midpoint while the path stays free, which
-   removes the grid's direction bias.
+   :mod:`~sharedtable.sim.planning.grid`); a query whose ends a wholly blocked grid row
+   separates is rejected without a collision map
+   (:func:`~sharedtable.sim.planning.maps.rows_apart`); else the map of the obstacle is
+   taken from the per-pose cache (:mod:`~sharedtable.sim.planning.maps`), a query whose
+   start and goal lie in different connected components of the free grid is rejected at
+   once, and otherwise A* that stops at the goal (:mod:`~sharedtable.sim.planning.search`)
+   finds a shortest 16-connected grid path, whose edges are then checked densely and
+   repaired where they clip the obstacle.
+3. The grid path is shortened greedily (farthest collision-free shortcut, checked densely), its
+   vertices are relaxed towards their neighbours' midpoint while the path stays free, which
+   removes the grid's direction bias, and its corners are cut (``refine_rounds``). Compiled,
+   each of these steps is one kernel pass (:mod:`~sharedtable.sim.planning.dense`).
 
 The planner is a pure function of (start, goal, the checker's ``key``, its own parameters), so
 whole results are cached too: the robot re-plans the same blocked query every
@@ -17,15 +22,18 @@ whole results are cached too: the robot re-plans the same blocked query every
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
 
 from sharedtable import kernels
+from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.planning import PlanResult, dense, search
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import StateChecker, segment_valid
-from sharedtable.sim.planning.maps import GridMap, grid_map
+from sharedtable.sim.planning.grid import ConfigGrid, config_grid
+from sharedtable.sim.planning.maps import GridMap, grid_map, has_grid_map, rows_apart
 from sharedtable.sim.planning.search import move_table
 
 
@@ -68,6 +76,16 @@ class _GridSearch:
         )  # fmt: skip
 
 
+@functools.lru_cache(maxsize=8)
+def _arm_grid(arm: ArmGeometry, n: int) -> tuple[ConfigGrid, np.ndarray]:
+    """The ``n`` grid over ``arm``'s joint limits, and how far [rad] along each joint the
+    planner's search ends look for grid nodes: two cells (and a little)."""
+    lim = arm.limits
+    reach = 2.01 * ((lim[:, 1] - lim[:, 0]) / (n - 1))
+    reach.flags.writeable = False
+    return config_grid(tuple(map(tuple, lim)), n), reach
+
+
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
 
 # A segment is valid without stepping when its slack bound exceeds this [m] (round-off in the
@@ -78,7 +96,7 @@ _INSIDE_RAD = 1e-9
 
 
 class ExactGridPlanner:
-    """Straight line, else grid Dijkstra + shortcut + relaxation (see module docstring).
+    """Straight line, else grid A* + shortcut + relaxation + corner cuts (see module docstring).
 
     Args:
         grid: cells per joint.
@@ -122,7 +140,7 @@ class ExactGridPlanner:
         if not checker.valid(*goal):
             return PlanResult(None, "goal-blocked")
         if checker.segment_valid(start, goal, self.step):
-            return PlanResult(np.stack([start, goal]), "straight")
+            return PlanResult(np.array([start, goal]), "straight")
         path = self._grid_path(start, goal, checker)
         if path is None:
             return PlanResult(None, "no-path")
@@ -136,12 +154,19 @@ class ExactGridPlanner:
 
     # ----------------------------------------------------------------- steps
     def _grid_path(self, start, goal, checker) -> np.ndarray | None:
-        gm = grid_map(checker.key, self.grid)
-        grid = gm.grid
         # Virtual start and goal nodes, linked to free grid nodes they see directly. Those lie
         # among the free nodes near each end: if no two of these share a component, or no two
-        # visible ones do, the search could not reach the goal.
+        # visible ones do, the search could not reach the goal. The first test is answered
+        # without the map where a wholly blocked row separates the two ends (most queries
+        # without a path are so: a blocked human's retries).
         ends = (start, goal)
+        key = checker.key
+        if not has_grid_map(key, self.grid):
+            grid = _arm_grid(checker.arm, self.grid)[0]
+            if rows_apart(key, self.grid, *(self._close(q, grid, checker) for q in ends)):
+                return None
+        gm = grid_map(key, self.grid)
+        grid = gm.grid
         close = [self._close_free(q, gm, checker) for q in ends]
         if not (close[0].size and close[1].size and gm.connected(*close)):
             return None
@@ -180,11 +205,13 @@ class ExactGridPlanner:
                 chain = chain[:k] + detour + chain[k + 2 :]
         return None
 
+    def _close(self, q, grid: ConfigGrid, checker) -> np.ndarray:
+        """Grid nodes (increasing) within two cells of ``q`` (max-norm)."""
+        return grid.near(q, _arm_grid(checker.arm, self.grid)[1])
+
     def _close_free(self, q, gm: GridMap, checker) -> np.ndarray:
         """Free grid nodes within two cells of ``q`` (max-norm)."""
-        lim = checker.arm.limits
-        cell = (lim[:, 1] - lim[:, 0]) / (self.grid - 1)
-        near = gm.grid.near(q, 2.01 * cell)
+        near = self._close(q, gm.grid, checker)
         return near[gm.free[near]]
 
     def _visible(self, q, cand, gm: GridMap, checker) -> np.ndarray:
@@ -196,10 +223,18 @@ class ExactGridPlanner:
         all of it is valid if ``s_q + s_n - L`` is positive (by more than round-off; ``s_n``
         from the map's :attr:`~GridMap.slack_bound`), with both ends inside the joint limits:
         every sample of the stepping would be valid. Only the other candidates are stepped,
-        from the start's slack computed once.
+        from the start's slack computed once (compiled: all in one kernel,
+        :func:`~sharedtable.sim.planning.dense.visible_nodes`, the same floats).
         """
         nodes = gm.grid.nodes[cand]
         s_q = checker.slack(float(q[0]), float(q[1]))
+        if kernels.compiled():
+            out = np.empty(len(cand), dtype=bool)
+            ends = (checker.arm.kernel_args, checker.kernel_limits, checker.kernel_obstacles)
+            bound = gm.slack_bound[cand]
+            dense.visible_nodes(*ends, float(q[0]), float(q[1]), s_q, nodes, bound, self.step,
+                                _INSIDE_RAD, _SURE_M, out)  # fmt: skip
+            return cand[out]
         arm, lim = checker.arm, checker.arm.limits
         dq = np.abs(nodes - q)
         reach = (arm.link1 + arm.link2) * dq[:, 0] + arm.link2 * dq[:, 1]
@@ -247,7 +282,15 @@ class ExactGridPlanner:
         return ok
 
     def _shortcut(self, path: np.ndarray, checker) -> np.ndarray | None:
-        """Greedy shortcutting: from each kept vertex, on to the farthest one it sees."""
+        """Greedy shortcutting: from each kept vertex, on to the farthest one it sees
+        (compiled: in one kernel, :func:`~sharedtable.sim.planning.dense.shortcut_vertices`,
+        the same vertices)."""
+        if kernels.compiled():
+            path = np.ascontiguousarray(path, dtype=float)
+            keep = np.empty(len(path), dtype=np.int64)
+            args = (checker.arm.kernel_args, *checker.dense_args, checker.dense_limits)
+            count = dense.shortcut_vertices(*args, path, self.step, keep)
+            return path[keep[:count]] if count else None
         out = [path[0]]
         i = 0
         last = len(path) - 1
@@ -280,8 +323,13 @@ class ExactGridPlanner:
         """Pull each vertex towards its neighbours' midpoint (by 1, 1/2, 1/4 or 1/8 of the way:
         the first whose two segments are valid), then drop vertices whose neighbours see each
         other; repeat while something moves. The candidates of one vertex, and the drop tests
-        of consecutive kept vertices, are checked in one vectorised call each."""
+        of consecutive kept vertices, are checked in one vectorised call each (compiled: a
+        pass vertex by vertex in one kernel, :func:`~sharedtable.sim.planning.dense.relax_pass`
+        and :func:`~sharedtable.sim.planning.dense.needed_vertices`, the same floats and
+        choices)."""
         path = path.copy()
+        if kernels.compiled():
+            return self._relax_compiled(np.ascontiguousarray(path, dtype=float), checker)
         for _ in range(self.relax_passes):
             moved = False
             for k in range(1, len(path) - 1):
@@ -301,6 +349,17 @@ class ExactGridPlanner:
                     moved = True
             if len(path) > 2:
                 path = path[self._needed(path, checker)]
+            if not moved:
+                break
+        return path
+
+    def _relax_compiled(self, path: np.ndarray, checker) -> np.ndarray:
+        args = (checker.arm.kernel_args, *checker.dense_args, checker.dense_limits)
+        for _ in range(self.relax_passes):
+            moved = dense.relax_pass(*args, path, self.step)
+            if len(path) > 2:
+                keep = np.empty(len(path), dtype=np.int64)
+                path = path[keep[: dense.needed_vertices(*args, path, self.step, keep)]]
             if not moved:
                 break
         return path
@@ -351,32 +410,46 @@ class ExactGridPlanner:
             inner = np.arange(1, len(path) - 1)
             if not inner.size:
                 break
-            p = path[inner]
-            cut_a, cut_b = p.copy(), p.copy()
-            done = np.zeros(inner.size, dtype=bool)
-            # The largest cut of every corner first (it usually holds after the first round),
-            # then every smaller one of the corners it did not suit, in one batch (they are
-            # short: a call per fraction costs more); each corner takes its largest valid cut.
-            for group in (self.CUTS[:1], self.CUTS[1:]):
-                todo = np.flatnonzero(~done)
-                if not todo.size:
-                    break
-                f = np.array(group)[:, None, None]
-                k = inner[todo]
-                a = path[k] + f * (path[k - 1] - path[k])  # (fractions, corners, 2)
-                b = path[k] + f * (path[k + 1] - path[k])
-                ok = self._segments_valid(a.reshape(-1, 2), b.reshape(-1, 2), strict, step=h)
-                ok = ok.reshape(len(group), todo.size)
-                hit = ok.any(0)
-                best = np.argmax(ok, axis=0)[hit]  # the first valid fraction, largest first
-                cut_a[todo[hit]] = a[best, np.flatnonzero(hit)]
-                cut_b[todo[hit]] = b[best, np.flatnonzero(hit)]
-                done[todo[hit]] = True
+            cut_a, cut_b, done = self._corner_cuts(path, strict, h)
             if not done.any():
                 break
             pieces = [path[:1]]
             for i in range(inner.size):
-                pieces.append(np.stack([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
+                pieces.append(np.array([cut_a[i], cut_b[i]]) if done[i] else path[inner[i]][None])
             pieces.append(path[-1:])
             path = np.concatenate(pieces)
         return path
+
+    def _corner_cuts(self, path: np.ndarray, strict, h: float):
+        """One round's cuts of the interior vertices of ``path``: the two ends of each
+        vertex's largest valid cut (checked every ``h`` [rad] by ``strict``), (m - 2, 2)
+        each, and which vertices have one. Compiled, corner by corner in one kernel
+        (:func:`~sharedtable.sim.planning.dense.corner_cuts`, the same floats and choices)."""
+        p = path[1:-1]
+        cut_a, cut_b = p.copy(), p.copy()
+        done = np.zeros(len(p), dtype=bool)
+        if kernels.compiled():
+            arm, lim = strict.arm.kernel_args, strict.dense_limits
+            dense.corner_cuts(arm, *strict.dense_args, lim, np.ascontiguousarray(path),
+                              self.CUTS, h, cut_a, cut_b, done)  # fmt: skip
+            return cut_a, cut_b, done
+        inner = np.arange(1, len(path) - 1)
+        # The largest cut of every corner first (it usually holds after the first round), then
+        # every smaller one of the corners it did not suit, in one batch (they are short: a
+        # call per fraction costs more); each corner takes its largest valid cut.
+        for group in (self.CUTS[:1], self.CUTS[1:]):
+            todo = np.flatnonzero(~done)
+            if not todo.size:
+                break
+            f = np.array(group)[:, None, None]
+            k = inner[todo]
+            a = path[k] + f * (path[k - 1] - path[k])  # (fractions, corners, 2)
+            b = path[k] + f * (path[k + 1] - path[k])
+            ok = self._segments_valid(a.reshape(-1, 2), b.reshape(-1, 2), strict, step=h)
+            ok = ok.reshape(len(group), todo.size)
+            hit = ok.any(0)
+            best = np.argmax(ok, axis=0)[hit]  # the first valid fraction, largest first
+            cut_a[todo[hit]] = a[best, np.flatnonzero(hit)]
+            cut_b[todo[hit]] = b[best, np.flatnonzero(hit)]
+            done[todo[hit]] = True
+        return cut_a, cut_b, done

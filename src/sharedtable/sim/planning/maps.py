@@ -17,6 +17,7 @@ would (bit-identical, tested), though only where the margin makes a node's dista
 from __future__ import annotations
 
 import functools
+from bisect import bisect_left
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,22 +60,31 @@ class PoseDistances:
     ) -> None:
         self.arm, self.other, self.n = arm, other, n
         self._links = grid_links(arm, n)
-        # The obstacle's two links, coordinate first and broadcast against the arm's segments:
-        # starts and directions (2 xy, 2 links, 1) [m], squared lengths (2 links, 1) [m^2]
-        # (the scalar FK's floats are the vectorised FK's: tested).
-        pts = np.array(other.points(float(q_other[0]), float(q_other[1])))  # base, elbow, hand
-        q0, d2 = pts[:2].T[..., None], (pts[1:] - pts[:2]).T[..., None]
-        e = d2[0] * d2[0] + d2[1] * d2[1]
-        self._obstacle = np.concatenate([q0, d2, e[None]])[..., 0]  # (5, 2 links)
+        # The obstacle's two links (5, 2 links): start x, y, direction x, y [m] and squared
+        # length [m^2], from the scalar FK (whose floats are the vectorised FK's: tested).
+        pts = other.points(float(q_other[0]), float(q_other[1]))  # base, elbow, hand
+        d = [(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts[:2], pts[1:], strict=True)]
+        rows = [[p[0] for p in pts[:2]], [p[1] for p in pts[:2]], [v[0] for v in d],
+                [v[1] for v in d], [v[0] * v[0] + v[1] * v[1] for v in d]]  # fmt: skip
+        self._obstacle = np.array(rows)
         self.link1 = segment_distance_to_links(*self._links.link1, self._obstacle)
-        (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
-        ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]
-        t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
-        elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
-        self.elbow_bound = elbow - arm.link2 - _BOUND_SLACK_M
-        self._link2 = np.full((n, n), np.nan)  # exact link-2 distances of the rows computed
+        # Exact link-2 distances of the rows computed (``_done``); the others are never read, so
+        # left unset (filling 74 kB cost a third of the whole set-up).
+        self._link2 = np.empty((n, n))
         self._done = np.zeros(n, dtype=bool)
         self._radii = arm.radius + other.radius
+
+    @functools.cached_property
+    def elbow_bound(self) -> np.ndarray:
+        """(n,) the rows' lower bounds of their link-2 distances [m] (on first use: a query
+        answered by :func:`rows_apart` needs only :attr:`link1`)."""
+        n, obstacle = self.n, self._obstacle
+        q0, d2, e = obstacle[:2, :, None], obstacle[2:4, :, None], obstacle[4][:, None]
+        (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
+        ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]  # (2 links, n)
+        t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
+        elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
+        return elbow - self.arm.link2 - _BOUND_SLACK_M
 
     def free(self, margin: float) -> np.ndarray:
         """Mask (n*n,) of the nodes clear of the obstacle by ``margin`` [m]."""
@@ -95,6 +105,11 @@ class PoseDistances:
             self.n, self.link1, self.elbow_bound, self._radii, margin, self._done, self._link2,
             p0, d1, a, self._obstacle, out,
         )  # fmt: skip
+
+    def blocked_rows(self, margin: float) -> np.ndarray:
+        """Mask (n,) of the rows whose link 1 is not clear by ``margin`` [m]: every node of
+        such a row is blocked (the rule of :meth:`free`)."""
+        return ~(self.link1 - self._radii >= margin)
 
     def lower(self) -> np.ndarray:
         """(n*n,) lower bounds [m] of the node distances, within round-off of them in the rows
@@ -211,6 +226,32 @@ def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, ob
 kernels.register(globals(), ("and_free_nodes",))
 
 
+def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray) -> bool:
+    """Does a blocked row of the constraints ``key`` on the ``n`` grid lie between every node
+    of ``a`` and every node of ``b`` (outside the blocked rows)? Then no free node of ``a``
+    shares a component with one of ``b`` (:meth:`GridMap.connected` is False), without the
+    map: a row whose link 1 is not clear (:meth:`PoseDistances.blocked_rows`) is a wall
+    across the grid, which no 4-connected path of free nodes crosses. (A blocked human's
+    retries are mostly such queries: the robot's arm cuts the human's free space in two.)"""
+    blocked = None
+    for arm, other, q_other, margin in key:
+        rows = pose_distances(arm, other, q_other, n).blocked_rows(margin)
+        blocked = rows if blocked is None else blocked | rows
+    walls = np.flatnonzero(blocked).tolist()
+    wall = set(walls)
+    # A free row's number: how many walls lie before it (rows between the same two walls
+    # share it).
+    sides = [
+        {bisect_left(walls, r) for r in set((x // n).tolist()) if r not in wall} for x in (a, b)
+    ]
+    return not sides[0] & sides[1]
+
+
 def grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
     """The :class:`GridMap` of the constraints ``key`` (a checker's ``key``), cached."""
     return _MAPS.get((key, n), lambda: _compute_grid_map(key, n))
+
+
+def has_grid_map(key: tuple[Constraint, ...], n: int) -> bool:
+    """Is the :class:`GridMap` of ``key`` on the ``n`` grid cached?"""
+    return (key, n) in _MAPS
