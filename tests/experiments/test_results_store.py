@@ -261,11 +261,11 @@ def test_a_failing_run_keeps_the_runs_finished_before_it(tmp_path, monkeypatch):
 
     real, calls = runner.execute_run, []
 
-    def third_fails(run, experiment="", compile_kernels=False):
+    def third_fails(run, experiment="", **options):
         calls.append(run)
         if len(calls) == 3:
             raise SharedTableError("the learned robot needs the extra 'learn'")
-        return real(run, experiment, compile_kernels)
+        return real(run, experiment, **options)
 
     monkeypatch.setattr(runner, "execute_run", third_fails)
     exp = load_experiment("paper", layouts=["fig2"], humans=["closest"], runs=3)
