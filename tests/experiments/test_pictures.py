@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import pytest
@@ -220,3 +221,26 @@ class _NoBar:
 
     def advance(self, *a, **k):
         pass
+
+
+def test_every_drawing_option_and_the_code_are_in_the_key(layouts, monkeypatch):
+    """The animation's cache key changes with each drawing option and with the package's
+    code (issue 28 changed how frames are drawn: old files must be drawn again)."""
+    import sharedtable.provenance as provenance
+    from sharedtable.experiments.spec import Agent, Condition
+    from sharedtable.sim.config import SimConfig
+
+    lay = layouts["fig2"]
+    c = Condition("fig2", Agent("supportive", "supportive"), Agent("closest", "closest"), "exact",
+                  SimConfig())  # fmt: skip
+    opts = pictures.AnimationOptions()
+
+    def key(options=opts):
+        return cache.inputs_digest(pictures.animation_inputs(lay, c, 0, options))
+
+    base = key()
+    changed = {"fps": 10.0, "speed": 1.0, "max_frames": 100, "width_px": 480, "suffix": ".mp4"}
+    keys = {key(dataclasses.replace(opts, **{k: v})) for k, v in changed.items()}
+    assert len(keys) == len(changed) and base not in keys
+    monkeypatch.setattr(provenance, "code_fingerprint", lambda: "edited")
+    assert key() != base

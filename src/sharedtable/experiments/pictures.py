@@ -185,13 +185,11 @@ class Animations:
             import matplotlib.backends.backend_agg  # noqa: F401
             import matplotlib.figure  # noqa: F401
 
-            from sharedtable.experiments.executors import _watch_parent
-
             if any(job[-1] is None for job in self.todo):  # an episode to simulate again
                 import sharedtable.sim.world  # noqa: F401
 
             self._pool = ProcessPoolExecutor(
-                max_workers=workers, initializer=_watch_parent, initargs=(os.getpid(),)
+                max_workers=workers, initializer=_animation_worker, initargs=(os.getpid(),)
             )
             self._futures = [self._pool.submit(animate_condition, *job) for job in self.todo]
 
@@ -225,6 +223,19 @@ class Animations:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _animation_worker(parent: int) -> None:
+    """An animation worker's initializer: it exits with its parent
+    (:func:`~sharedtable.experiments.executors._watch_parent`), and its garbage collector
+    leaves alone the objects it inherited (``gc.freeze``: fewer collections to scan, fewer
+    pages copied from the parent)."""
+    import gc
+
+    from sharedtable.experiments.executors import _watch_parent
+
+    _watch_parent(parent)
+    gc.freeze()
 
 
 def write_pictures(
