@@ -243,4 +243,7 @@ def test_every_drawing_option_and_the_code_are_in_the_key(layouts, monkeypatch):
     keys = {key(dataclasses.replace(opts, **{k: v})) for k, v in changed.items()}
     assert len(keys) == len(changed) and base not in keys
     monkeypatch.setattr(provenance, "code_fingerprint", lambda: "edited")
-    assert key() != base
+    edited_sim = key()
+    assert edited_sim != base
+    monkeypatch.setattr(cache, "drawing_digest", lambda: "edited")  # the drawing code
+    assert key() not in (base, edited_sim)

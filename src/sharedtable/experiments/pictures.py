@@ -74,11 +74,15 @@ def animation_inputs(
     layout: Layout, condition: Condition, seed: int, options: AnimationOptions
 ) -> dict[str, Any]:
     """Everything that determines an animation (its cache key's content): the condition's
-    identity (layout content, policies, parameters, version, code), the seed, the options."""
+    identity (layout content, policies, parameters, version, the simulator's code), the seed,
+    the options and the drawing code (:func:`~sharedtable.viz.cache.drawing_digest`)."""
+    from sharedtable.viz.cache import drawing_digest
+
     return condition.identity() | {
         "layout": layout.to_dict(),
         "seed": int(seed),
         "render": dataclasses.asdict(options) | {"title": condition.label},
+        "drawing_code": drawing_digest(),
     }
 
 

@@ -6,9 +6,11 @@ file's bytes and the inputs themselves (to see why a picture was redrawn). :func
 is true only when the sidecar's input digest equals the new one *and* the file still has the
 recorded bytes, so a deleted, truncated or replaced picture is redrawn.
 
-The inputs of an animation include :func:`code_digest`, a digest of the package's own source
-and data files, next to its version: any change of the code that draws or simulates redraws
-the pictures (the version alone does not change while the code is edited).
+The inputs of an animation include :func:`drawing_digest`, a digest of the code that turns a
+step log into frames (``viz/`` and ``experiments/pictures.py``), beside the run's own version
+and code fingerprint (:func:`sharedtable.provenance.version_stamp`, which covers the
+simulator but not the drawing): an edit of how frames are drawn redraws the pictures (the
+version alone does not change while the code is edited).
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ from pathlib import Path
 from typing import Any
 
 SIDECAR_SUFFIX = ".inputs.json"
-_CODE_SUFFIXES = (".py", ".toml")
 
 
 def inputs_digest(inputs: Mapping[str, Any]) -> str:
@@ -31,13 +32,19 @@ def inputs_digest(inputs: Mapping[str, Any]) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
+DRAWING_CODE = ("viz", "experiments/pictures.py")
+"""The package's folders and files whose code draws an animation from a step log."""
+
+
 @lru_cache(maxsize=1)
-def code_digest() -> str:
-    """SHA-256 (hex) of every ``.py`` and ``.toml`` file of the installed package."""
+def drawing_digest() -> str:
+    """SHA-256 (hex) of the ``.py`` files of :data:`DRAWING_CODE` in the installed package."""
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
-    for p in sorted(root.rglob("*")):
-        if p.suffix in _CODE_SUFFIXES and p.is_file() and "__pycache__" not in p.parts:
+    for part in DRAWING_CODE:
+        path = root / part
+        files = [path] if path.is_file() else sorted(path.glob("*.py"))
+        for p in files:
             h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
     return h.hexdigest()
 
@@ -91,7 +98,7 @@ def record(path: str | Path, digest: str, inputs: Mapping[str, Any]) -> Path:
 
 __all__ = [
     "SIDECAR_SUFFIX",
-    "code_digest",
+    "drawing_digest",
     "file_digest",
     "inputs_digest",
     "is_fresh",
