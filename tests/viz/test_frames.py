@@ -247,3 +247,17 @@ def test_digits_are_tabular_so_a_caption_is_measured_by_its_pattern(fig2_episode
         for line in {t for c in caps for t in c.top_left + c.top_right + c.bottom_left}:
             zeros = "".join("0" if ch.isdigit() else ch for ch in line)
             assert font.getlength(line) == font.getlength(zeros), line
+
+
+def test_a_kept_renderer_keeps_at_most_its_bound_of_board_layers(fig2_episode, monkeypatch):
+    import sharedtable.viz.frames as frames
+
+    lay, world = fig2_episode
+    states = list(dict.fromkeys(s["state"] for s in world.steps))
+    monkeypatch.setattr(frames, "MAX_BOARD_LAYERS", 2)
+    r = FrameRenderer(lay, 0.08)
+    for state in states:
+        r.board_layer(state)
+    assert list(r._layers) == states[-2:]  # the newest two
+    fresh = FrameRenderer(lay, 0.08)
+    assert np.array_equal(r.board_layer(states[0]), fresh.board_layer(states[0]))  # redrawn

@@ -52,6 +52,7 @@ MIN_WIDTH_PX = 320  # narrower, a block's outline would reach into the next cell
 CAPTION_PAD_PX = 4
 DASHES = (3.0, 2.0)  # [pt] the resume outline's dash pattern
 STOP_BORDER_PX = 3
+MAX_BOARD_LAYERS = 64  # board states a renderer keeps drawn (about 0.5 MB each at 400 px)
 BLOCK_EDGE_PT, PLACED_EDGE_PT = 0.7, 1.6  # [pt] a block's outline (viz.board.block_patch)
 
 
@@ -281,7 +282,9 @@ class FrameRenderer:
 
     # ---------------------------------------------------------------- layers
     def board_layer(self, state: BoardState) -> np.ndarray:
-        """The RGBA raster (H, W, 4) of the grid with ``state``'s blocks (cached per state).
+        """The RGBA raster (H, W, 4) of the grid with ``state``'s blocks (cached per state, the
+        :data:`MAX_BOARD_LAYERS` newest: :func:`cached_renderer` keeps a renderer for the
+        process, e.g. across an env's episodes).
 
         A new state is drawn from the last one: the cells of the blocks that changed are
         restored from the grid layer and those blocks drawn again. A block's pixels stay
@@ -307,6 +310,8 @@ class FrameRenderer:
             self._buf[rows, cols] = self.grid_layer[rows, cols]
         for b in new:
             self._draw_block(g.location_xy(b.location), b)
+        if len(self._layers) >= MAX_BOARD_LAYERS:  # the oldest goes (a kept renderer's bound)
+            del self._layers[next(iter(self._layers))]
         layer = self._layers[state] = self._buf.copy()
         self._last = (state, layer)
         return layer
