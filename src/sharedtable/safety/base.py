@@ -82,7 +82,9 @@ class SafetyTally:
     def observe(self, clearance_m: float, scale: float, required_m: float, dt_s: float) -> None:
         """One observation: the clearance [m], the command, the separation [m] the command
         needed (its margin is counted only when ``scale > 0``), the observation period [s]."""
-        self.min_clearance_m = min(self.min_clearance_m, clearance_m)
+        # Each ``if x < least: least = x`` is ``least = min(least, x)``, as it picks (NaN too).
+        if clearance_m < self.min_clearance_m:
+            self.min_clearance_m = clearance_m
         contact = clearance_m <= 0.0
         if contact and not self.in_contact:
             self.collisions += 1
@@ -94,7 +96,9 @@ class SafetyTally:
             self.moving = False
             return
         self.moving = True
-        self.turn_margin_m = min(self.turn_margin_m, clearance_m - required_m)
+        margin = clearance_m - required_m
+        if margin < self.turn_margin_m:
+            self.turn_margin_m = margin
         if scale < 1.0:
             self.slowdown_time_s += dt_s
             self.turn_slowdown_s += dt_s

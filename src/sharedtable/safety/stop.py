@@ -75,15 +75,18 @@ class StopModel(TallyCounts):
     # -------------------------------------------------------------- observe
     def update(self, clearance: float) -> SafetyState:
         """Observe one clearance [m]; returns the new state (and counts stops and contacts)."""
-        if self.state is SafetyState.RUNNING and clearance < self.stop_distance:
-            self.state = SafetyState.STOPPED
-        elif self.state is SafetyState.STOPPED and clearance > self.resume_distance:
-            self.state = SafetyState.RUNNING
-        if not self.stopped:
-            self._turn_running_min_m = min(self._turn_running_min_m, clearance)
-        scale = 0.0 if self.stopped else 1.0
+        state = self.state
+        if state is SafetyState.RUNNING:
+            if clearance < self.stop_distance:
+                state = self.state = SafetyState.STOPPED
+        elif clearance > self.resume_distance:
+            state = self.state = SafetyState.RUNNING
+        running = state is SafetyState.RUNNING
+        if running and clearance < self._turn_running_min_m:  # min(), as it picks
+            self._turn_running_min_m = clearance
+        scale = 1.0 if running else 0.0
         self.tally.observe(clearance, scale, self.stop_distance, self.control_step_s)
-        return self.state
+        return state
 
     def new_turn(self) -> None:
         """Start a turn's least margin afresh."""

@@ -33,7 +33,7 @@ round-off; otherwise the step's clearance is computed exactly
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,8 +47,7 @@ _END_S = 1e-9  # [s] the phase machine's tolerance on a phase's end
 _NO_PATH = Trajectory(np.zeros((2, 2)), 1.0)  # stands in for an arm without a path (unused)
 
 
-@dataclass(frozen=True)
-class Leap:
+class Leap(NamedTuple):
     """The outcome of a run of ordinary control steps."""
 
     steps: int  # how many control steps

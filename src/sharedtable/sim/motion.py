@@ -11,10 +11,11 @@ with no solution is retried after ``replan_wait_s``.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 import time
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -63,12 +64,13 @@ class Phase(enum.Enum):
     RETRACT = "retract"
     WAITING = "waiting"
 
-    @property
+    # Cached on the member (read at every control step: an attribute once computed).
+    @functools.cached_property
     def moving(self) -> bool:
         """A phase that follows a planned trajectory."""
         return self in (Phase.REACH, Phase.CARRY, Phase.RETRACT)
 
-    @property
+    @functools.cached_property
     def dwelling(self) -> bool:
         """A phase that stands still for a dwell time (reaction, grasp, release)."""
         return self in (Phase.REACT, Phase.GRASP, Phase.RELEASE)
@@ -112,8 +114,7 @@ class ArmMotion:
         return obstacle_checker(arm, self.arm, self.q, margin)
 
 
-@dataclass(frozen=True)
-class Coast:
+class Coast(NamedTuple):
     """What an arm does over the coming control steps as long as nothing happens: the input of
     the event-to-event time advance (:mod:`sharedtable.sim.leap`).
 
@@ -123,6 +124,8 @@ class Coast:
     (within the phase machine's 1e-9 s), at the first step starting at world time
     ``until_time_s`` or later (a planning retry), and at a step after which the arms'
     clearance is not above ``above_clearance_m`` (a model's own rule for its steps).
+
+    A named tuple (made anew at every executed control step: cheap to build).
     """
 
     clock_s: float = 0.0  # [s] the phase clock now

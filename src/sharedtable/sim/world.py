@@ -192,7 +192,8 @@ class World:
         """Execute one turn of a joint action (see the module docstring)."""
         self.begin_turn(robot, human)
         leap = self.fast_forward and not self.log_steps and self.robot_body is None
-        while not self.turn_over:
+        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
+        while not ((rob.released and hum.released) or self.failed):  # not turn_over
             if leap:
                 self._leap()
             self.control_step()
@@ -250,32 +251,40 @@ class World:
                 counts stops and contacts on the true clearance.
         """
         c, turn = self.config, self._turn
-        if self.time_s >= c.max_episode_s:
+        now = self.time_s
+        if now >= c.max_episode_s:
             self.failed = True
             self._last_clearance = None
             return float("nan")
         rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
         dt = c.control_step_s
         hum_before = hum.q
-        body = self.robot_seen
-        self._release(hum, self.human_motion.step(hum, body, dt, self.time_s))
+        body = rob if self.robot_body is None else self.robot_body  # robot_seen
+        block = self.human_motion.step(hum, body, dt, now)
+        if block is not None:
+            self._release(hum, block)
         cl = body.clearance_to(hum.arm, hum.q)
         self._last_clearance = (cl, rob.q, hum.q)  # for the next leap's first bound
-        if self.monitor.needs_speeds:
+        monitor = self.monitor
+        if monitor.needs_speeds:
             speeds = separation_speeds(body, rob, hum, hum_before, cl, dt)
-            own = self.monitor.command(cl, speeds)
+            own = monitor.command(cl, speeds)
         else:
-            own = self.monitor.command(cl)
+            own = monitor.command(cl)
         scale = own if scale is None else scale
         if scale > 0.0:
             step = dt if scale >= 1.0 else scale * dt
-            self._release(rob, self.phases.advance(rob, hum, step, self.time_s))
-        self.time_s += dt
-        for ag, act in ((rob, turn.robot), (hum, turn.human)):
-            if ag.released and not act.is_idle and turn.release_t[ag.owner] is None:
-                turn.release_t[ag.owner] = self.time_s
+            block = self.phases.advance(rob, hum, step, now)
+            if block is not None:
+                self._release(rob, block)
+        self.time_s = now + dt
+        release_t = turn.release_t
+        if rob.released and release_t[Owner.ROBOT] is None and not turn.robot.is_idle:
+            release_t[Owner.ROBOT] = self.time_s
+        if hum.released and release_t[Owner.HUMAN] is None and not turn.human.is_idle:
+            release_t[Owner.HUMAN] = self.time_s
         if self.log_steps:
-            self.log.record(self.turns, self.time_s, rob, hum, cl, self.monitor, self.state, scale)
+            self.log.record(self.turns, self.time_s, rob, hum, cl, monitor, self.state, scale)
         return cl
 
     def end_turn(self) -> TurnOutcome:
