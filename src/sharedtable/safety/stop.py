@@ -101,9 +101,10 @@ class StopModel(TallyCounts):
     def quiet_band(self) -> tuple[float, float]:
         """The open interval of clearances [m] for which :meth:`update` changes nothing but
         the least clearance and margin (no stop, no resume, no contact begins or ends)."""
+        stopped = self.state is SafetyState.STOPPED
         if self.tally.in_contact:
-            return (-math.inf, 0.0) if self.stopped else (0.0, 0.0)
-        if self.stopped:
+            return (-math.inf, 0.0) if stopped else (0.0, 0.0)
+        if stopped:
             return (0.0, self.resume_distance)
         return (self.stop_distance, math.inf)
 
@@ -112,7 +113,7 @@ class StopModel(TallyCounts):
         """[m] while stopped the least clearance; while running the least clearance of the
         turn's running steps (the least margin is that minus the stop distance), which is no
         lower (inf before the turn's first running step: it is observed)."""
-        if self.stopped:
+        if self.state is SafetyState.STOPPED:
             return self.tally.min_clearance_m
         return max(self.tally.min_clearance_m, self._turn_running_min_m)
 
@@ -121,10 +122,14 @@ class StopModel(TallyCounts):
         ``min_clearance``: the same as :meth:`update` on each of them (the margin's minimum
         too: ``c - stop_distance`` is monotonic in ``c``)."""
         t = self.tally
-        t.min_clearance_m = min(t.min_clearance_m, min_clearance)
-        if not self.stopped:
-            self._turn_running_min_m = min(self._turn_running_min_m, min_clearance)
-            t.turn_margin_m = min(t.turn_margin_m, min_clearance - self.stop_distance)
+        if min_clearance < t.min_clearance_m:  # min(), as it picks
+            t.min_clearance_m = min_clearance
+        if self.state is SafetyState.RUNNING:
+            if min_clearance < self._turn_running_min_m:
+                self._turn_running_min_m = min_clearance
+            margin = min_clearance - self.stop_distance
+            if margin < t.turn_margin_m:
+                t.turn_margin_m = margin
 
     def reset(self) -> None:
         """Back to running with zero counts."""
