@@ -14,7 +14,7 @@ import enum
 import functools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -95,9 +95,6 @@ class ArmMotion:
     retry_at: float = -1.0  # [s] world time of the next planning attempt (blocked query)
     released: bool = True  # the action of this turn is complete
     held_block: str | None = None
-    # The last two clearances asked of this arm as a body (:meth:`clearance_to`): a control
-    # step asks the same one up to three times (the human's step rule, the monitor).
-    _clearances: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.speed = self.speed or self.base_speed
@@ -111,20 +108,7 @@ class ArmMotion:
 
     # A planar 2-link arm as a :class:`Body` (the floats of the arm-to-arm clearance).
     def clearance_to(self, arm: ArmGeometry, q) -> float:
-        if type(q) is not tuple:  # e.g. an array: not remembered
-            return arm_clearance(self.arm, self.q, arm, q)
-        # A pure function of the four: equal floats give the same clearance (a zero's sign
-        # aside, which the forward kinematics' sums absorb: ``heading + q1``).
-        key = (self.arm, self.q, arm, q)
-        memo = self._clearances
-        for known, value in memo:
-            if known == key:
-                return value
-        value = arm_clearance(self.arm, self.q, arm, q)
-        memo.append((key, value))
-        if len(memo) > 2:
-            del memo[0]
-        return value
+        return arm_clearance(self.arm, self.q, arm, q)
 
     def checker_for(self, arm: ArmGeometry, margin: float) -> ArmObstacleChecker:
         return obstacle_checker(arm, self.arm, self.q, margin)
