@@ -174,21 +174,26 @@ class BackOffHuman:
         """The retreat's step rule: not into contact (in contact, which only a robot put onto
         the human causes, only a step out of it; ``before``: the clearance now [m]), and no
         closer than the retreat path was planned to keep, else the no-contact rule
-        (:meth:`_may_step`)."""
+        (:meth:`_no_contact`, on the same two clearances)."""
         after = rob.clearance_to(hum.arm, nxt)
         return (after > 0.0 or after > before) and (
-            after >= self.backoff_floor - 1e-6 or self._may_step(hum, rob, nxt)
+            after >= self.backoff_floor - 1e-6 or self._no_contact(after, before)
         )
 
     def _may_step(self, hum: ArmMotion, rob: Body, nxt) -> bool:
-        """The no-contact rule: a step is allowed if it keeps the human farther than the
-        contact margin from the robot, or does not bring it closer than it already is (and
-        not into contact; in contact, which only a robot moving onto the human causes, only
-        a step out of it)."""
+        """The no-contact rule (:meth:`_no_contact`) for a step to ``nxt`` [rad]."""
         after = rob.clearance_to(hum.arm, nxt)
         if after > self.config.contact_margin_m:
             return True
-        before = rob.clearance_to(hum.arm, hum.q)
+        return self._no_contact(after, rob.clearance_to(hum.arm, hum.q))
+
+    def _no_contact(self, after: float, before: float) -> bool:
+        """The no-contact rule: a step is allowed if it keeps the human farther than the
+        contact margin from the robot, or does not bring it closer than it already is (and
+        not into contact; in contact, which only a robot moving onto the human causes, only
+        a step out of it). ``before``, ``after``: the clearances [m] before and after it."""
+        if after > self.config.contact_margin_m:
+            return True
         return (after > 0.0 or after > before) and after >= before - 1e-4
 
 
