@@ -24,6 +24,7 @@ new model is one module and one registry entry (``docs/extending.md``).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -190,22 +191,31 @@ def make_safety_model(
 ) -> SafetyModel:
     """Safety model ``name`` for an engine (``context``), with its ``options`` (one
     :class:`SharedTableError` line for an unknown name, key or bad value)."""
-    import inspect
-
     factory = SAFETY_MODELS.get(name)
     options = dict(options or {})
+    unknown = _unknown_options(factory, frozenset(options))
+    if unknown is not None:
+        raise SharedTableError(f"safety model {name!r}: {unknown}")
+    return factory(context or SafetyContext(), **options)
+
+
+@functools.lru_cache(maxsize=64)
+def _unknown_options(factory: SafetyFactory, names: frozenset[str]) -> str | None:
+    """Why ``factory`` does not take options ``names`` (None: it does). A pure function of
+    the two, computed once (an engine builds its model at every reset)."""
+    import inspect
+
     signature = inspect.signature(factory)
     try:
-        signature.bind(context, **options)
+        signature.bind(None, **dict.fromkeys(names))
     except TypeError:
         takes_any = any(p.kind is p.VAR_KEYWORD for p in signature.parameters.values())
         allowed = [p for p in list(signature.parameters)[1:] if not takes_any]
-        unknown = sorted(set(options) - set(allowed))
-        raise SharedTableError(
-            f"safety model {name!r}: unknown option(s) {', '.join(unknown)}"
-            + (f" (allowed: {', '.join(allowed)})" if allowed else " (it takes none)")
-        ) from None
-    return factory(context or SafetyContext(), **options)
+        unknown = sorted(names - set(allowed))
+        return f"unknown option(s) {', '.join(unknown)}" + (
+            f" (allowed: {', '.join(allowed)})" if allowed else " (it takes none)"
+        )
+    return None
 
 
 def check_safety(name: str, options: Mapping[str, Any] | None = None, source: str = "") -> None:
