@@ -20,7 +20,7 @@ from sharedtable.geometry import arm_clearance
 from sharedtable.layout import load_layout
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.leap import ordinary_steps
-from sharedtable.sim.motion import STILL, ArmMotion, Coast
+from sharedtable.sim.motion import STILL, ArmMotion, Coast, MotionPlanner, PhaseMachine
 from sharedtable.sim.safety import SafetyMonitor
 from sharedtable.sim.trajectory import Trajectory
 from sharedtable.sim.world import World, simulate_episode
@@ -88,6 +88,36 @@ def test_fast_path_equals_every_step_under_other_settings(layouts, overrides):
 def test_fast_path_equals_every_step_with_ompl(layouts, planner):
     ref, fast = both(layouts["easy"], "supportive", "closest", planner=planner)
     assert fast == ref
+
+
+@pytest.mark.parametrize("robot", ["task-oriented", "supportive"])
+def test_a_blocked_query_asked_again_unchanged_is_not_planned_again(layouts, robot, monkeypatch):
+    """With the deterministic planner, a blocked query retried with both arms standing where
+    they stood fails at once (``PhaseMachine.retry``): the same episodes, replans counted
+    alike, with fewer planner calls."""
+    plan, init = MotionPlanner.plan_phase, PhaseMachine.__init__
+    calls = []
+
+    def counted(self, ag, other, now):
+        calls.append(ag.owner)
+        return plan(self, ag, other, now)
+
+    monkeypatch.setattr(MotionPlanner, "plan_phase", counted)
+    runs, asked = {}, {}
+    for same in (False, True):
+
+        def forced(self, motion, config, rng=None, same_answers=False, same=same):
+            init(self, motion, config, rng, same)
+
+        monkeypatch.setattr(PhaseMachine, "__init__", forced)
+        calls.clear()
+        runs[same] = [
+            snapshot(*simulate_episode(layouts["hard"], robot, "stochastic", seed=seed))
+            for seed in range(4)
+        ]
+        asked[same] = len(calls)
+    assert runs[True] == runs[False]
+    assert asked[True] < asked[False]
 
 
 def test_the_step_log_keeps_every_step(layouts):

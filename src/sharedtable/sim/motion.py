@@ -95,6 +95,7 @@ class ArmMotion:
     retry_at: float = -1.0  # [s] world time of the next planning attempt (blocked query)
     released: bool = True  # the action of this turn is complete
     held_block: str | None = None
+    failed_query: tuple | None = None  # the blocked query last retried, if it failed
 
     def __post_init__(self) -> None:
         self.speed = self.speed or self.base_speed
@@ -240,12 +241,19 @@ class PhaseMachine:
     block on its board), else None. An arm with a :class:`HumanTiming` waits a sampled reaction
     delay before each reach and moves each motion at a sampled speed factor, drawn from
     ``rng`` (the engine's own stream; nothing is drawn for a deterministic timing).
+
+    ``same_answers``: the planner answers a query the same way every time (deterministic, as
+    ``exact``); a blocked query retried with nothing changed then fails again without being
+    asked (:meth:`retry`).
     """
 
-    def __init__(self, motion: MotionPlanner, config: SimConfig, rng=None) -> None:
+    def __init__(
+        self, motion: MotionPlanner, config: SimConfig, rng=None, same_answers: bool = False
+    ) -> None:
         self.motion = motion
         self.config = config
         self.rng = rng
+        self.same_answers = same_answers
 
     def begin(self, ag: ArmMotion, other: Body, action: Action, now: float) -> None:
         """Start a turn's action: react (a variable human), reach, or retract when idle."""
@@ -278,7 +286,7 @@ class PhaseMachine:
             return None
         if ag.traj is None:
             if now >= ag.retry_at:
-                self.motion.plan_phase(ag, other, now)
+                self.retry(ag, other, now)
             return None
         ag.clock += dt
         ag.q = ag.traj.at(ag.clock)
@@ -286,6 +294,21 @@ class PhaseMachine:
             ag.q = ag.traj.at(ag.traj.duration)
             return self._phase_done(ag, other, now)
         return None
+
+    def retry(self, ag: ArmMotion, other: Body, now: float) -> None:
+        """Plan ``ag``'s blocked phase again (:meth:`MotionPlanner.plan_phase`). With
+        ``same_answers``, the query it failed last, asked again with both arms standing as
+        they stood (the same configuration objects: not moved since), in the same phase of
+        the same action, fails at once, counted and rescheduled as the planner's failure."""
+        query = None
+        if self.same_answers and isinstance(other, ArmMotion):
+            query = (ag.phase, ag.action, ag.q, other.arm, other.q)
+            last = ag.failed_query
+            if last is not None and all(a is b for a, b in zip(query, last, strict=True)):
+                self.motion.replans += 1
+                ag.retry_at = now + self.config.replan_wait_s
+                return
+        ag.failed_query = None if self.motion.plan_phase(ag, other, now) else query
 
     def dwell_s(self, ag: ArmMotion) -> float:
         """[s] how long ``ag``'s current (dwelling) phase stands still."""
