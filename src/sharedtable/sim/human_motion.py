@@ -82,7 +82,7 @@ class BackOffHuman:
             self._back_off_step(hum, rob, dt, now)
             return None
         if hum.traj is None:  # a failed plan: back off instead of standing in the way
-            if now >= hum.retry_at and self.motion.plan_phase(hum, rob, now):
+            if now >= hum.retry_at and self.phases.retry(hum, rob, now):
                 return None
             self._start_back_off(hum, rob, now)
             return None
@@ -158,7 +158,7 @@ class BackOffHuman:
         cl = rob.clearance_to(hum.arm, hum.q)
         if cl > self.motion.release_m and now >= hum.retry_at:
             self.backoff = None
-            if self.motion.plan_phase(hum, rob, now):
+            if self.phases.retry(hum, rob, now):
                 return
             self._start_back_off(hum, rob, now)
             return

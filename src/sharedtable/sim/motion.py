@@ -295,20 +295,24 @@ class PhaseMachine:
             return self._phase_done(ag, other, now)
         return None
 
-    def retry(self, ag: ArmMotion, other: Body, now: float) -> None:
-        """Plan ``ag``'s blocked phase again (:meth:`MotionPlanner.plan_phase`). With
-        ``same_answers``, the query it failed last, asked again with both arms standing as
-        they stood (the same configuration objects: not moved since), in the same phase of
-        the same action, fails at once, counted and rescheduled as the planner's failure."""
+    def retry(self, ag: ArmMotion, other: Body, now: float) -> bool:
+        """Plan ``ag``'s blocked phase again (:meth:`MotionPlanner.plan_phase`: True if
+        planned). With ``same_answers``, the query it failed last, asked again with both arms
+        standing as they stood (the same configuration objects: not moved since), in the same
+        phase of the same action, fails at once, counted and rescheduled as the planner's
+        failure."""
         query = None
         if self.same_answers and isinstance(other, ArmMotion):
             query = (ag.phase, ag.action, ag.q, other.arm, other.q)
             last = ag.failed_query
             if last is not None and all(a is b for a, b in zip(query, last, strict=True)):
                 self.motion.replans += 1
+                ag.traj = None
                 ag.retry_at = now + self.config.replan_wait_s
-                return
-        ag.failed_query = None if self.motion.plan_phase(ag, other, now) else query
+                return False
+        planned = self.motion.plan_phase(ag, other, now)
+        ag.failed_query = None if planned else query
+        return planned
 
     def dwell_s(self, ag: ArmMotion) -> float:
         """[s] how long ``ag``'s current (dwelling) phase stands still."""
