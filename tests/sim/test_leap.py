@@ -93,16 +93,17 @@ def test_fast_path_equals_every_step_with_ompl(layouts, planner):
 @pytest.mark.parametrize("robot", ["task-oriented", "supportive"])
 def test_a_blocked_query_asked_again_unchanged_is_not_planned_again(layouts, robot, monkeypatch):
     """With the deterministic planner, a blocked query retried with both arms standing where
-    they stood fails at once (``PhaseMachine.retry``): the same episodes, replans counted
-    alike, with fewer planner calls."""
-    plan, init = MotionPlanner.plan_phase, PhaseMachine.__init__
+    they stood fails at once (``PhaseMachine.retry``), and a backing-off human's retreat from
+    where it stood is the one planned then: the same episodes, replans counted alike, with
+    fewer planner calls."""
+    plan, init = MotionPlanner.first_path, PhaseMachine.__init__
     calls = []
 
-    def counted(self, ag, other, now):
-        calls.append(ag.owner)
-        return plan(self, ag, other, now)
+    def counted(self, start, goals, checker):
+        calls.append(start)
+        return plan(self, start, goals, checker)
 
-    monkeypatch.setattr(MotionPlanner, "plan_phase", counted)
+    monkeypatch.setattr(MotionPlanner, "first_path", counted)
     runs, asked = {}, {}
     for same in (False, True):
 

@@ -71,6 +71,7 @@ class BackOffHuman:
         self.backoff: Trajectory | None = None  # the retreat path while blocked
         self.backoff_clock = 0.0  # [s]
         self.backoff_floor = 0.0  # [m] clearance the retreat path was planned to keep
+        self._last_retreat: tuple | None = None  # (its situation, floor, path): _start_back_off
 
     def start_turn(self) -> None:
         self.backoff = None
@@ -129,6 +130,26 @@ class BackOffHuman:
         self.phases.coasted(hum, coast, clock_s, q)
 
     def _start_back_off(self, hum: ArmMotion, rob: Body, now: float) -> None:
+        self.backoff_clock = 0.0
+        hum.retry_at = now + self.config.replan_wait_s
+        blocked = isinstance(rob, ArmMotion) and rob.phase.moving and rob.traj is None
+        # The retreat is a pure function of where both arms stand, the human's speed and
+        # whether the robot is blocked; with a deterministic planner the last one is reused
+        # when nothing changed (the same configuration objects: neither arm moved since).
+        situation = None
+        if self.phases.same_answers and isinstance(rob, ArmMotion):
+            situation = (hum.arm, hum.q, hum.speed, rob.arm, rob.q, blocked)
+            last = self._last_retreat
+            if last is not None and all(a is b for a, b in zip(situation, last[0], strict=True)):
+                _, self.backoff_floor, self.backoff = last
+                return
+        self.backoff = self._retreat(hum, rob, blocked)
+        self._last_retreat = (
+            None if situation is None else (situation, self.backoff_floor, self.backoff)
+        )
+
+    def _retreat(self, hum: ArmMotion, rob: Body, blocked: bool) -> Trajectory:
+        """The retreat path from where the human stands (and its floor, ``backoff_floor``)."""
         checker = rob.checker_for(hum.arm, 0.0).relaxed_for(np.array(hum.q))
         # A retreat ends where the robot may resume: rest poses not clear of the robot by the
         # release clearance are no use (the robot would stay stopped by a resting human).
@@ -136,23 +157,20 @@ class BackOffHuman:
         goals = [g for g in self.motion.rest_goals(hum) if rob.clearance_to(hum.arm, g) > clear]
         res = self.motion.first_path(hum.q, goals, checker)
         self.backoff_floor = checker.margin  # the path keeps at least this clearance
-        self.backoff_clock = 0.0
-        hum.retry_at = now + self.config.replan_wait_s
         if res is not None and res.ok:
-            self.backoff = Trajectory(res.path, hum.speed)
+            home = Trajectory(res.path, hum.speed)
             # The planner checks a path at samples, the step rule every step: a path home that
             # grazes the robot between samples may be one the human cannot follow. Against a
             # stopped robot, planning again would give that path again, forever.
-            first = self.backoff.at(self.config.control_step_s)
+            first = home.at(self.config.control_step_s)
             if self._may_retreat(hum, rob, first, rob.clearance_to(hum.arm, hum.q)):
-                return
+                return home
         # No way home around the robot that the human can take: step away from the robot,
         # until its monitor would let it resume; while the robot has no path past the human
         # (a blocked query), as far as stepping away helps: it would wait as long as the
         # human stands in its way.
-        blocked = isinstance(rob, ArmMotion) and rob.phase.moving and rob.traj is None
         clear = math.inf if blocked else self.motion.release_m
-        self.backoff = Trajectory(escape_path(hum, rob, clear), hum.speed)
+        return Trajectory(escape_path(hum, rob, clear), hum.speed)
 
     def _back_off_step(self, hum: ArmMotion, rob: Body, dt: float, now: float) -> None:
         cl = rob.clearance_to(hum.arm, hum.q)
