@@ -31,6 +31,7 @@ and executes only the others one by one. With ``log_steps`` (one log entry per s
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +41,7 @@ from sharedtable.actions import Action
 from sharedtable.board import BoardState, Location, Owner
 from sharedtable.conflicts import ConflictModel
 from sharedtable.errors import SharedTableError
+from sharedtable.geometry import TableGeometry
 from sharedtable.kernel.engine import EngineRun
 from sharedtable.kernel.episode import Episode
 from sharedtable.kernel.turn import TurnOutcome, resolve_turn, surviving
@@ -118,8 +120,7 @@ class World:
         self.seed = seed
         self.model = model or ConflictModel.for_layout(layout)
         self.geometry = layout.geometry
-        # [rad] each arm's rest configuration (pure geometry, computed once)
-        self.rest = {o: tuple(map(float, self.geometry.rest_configuration(o))) for o in Owner}
+        self.rest = dict(_rest_poses(self.geometry))  # [rad] each arm's rest configuration
         self.log_steps = log_steps
         self.fast_forward = fast_forward
         if kernels.requested():  # SHAREDTABLE_JIT=1 (the experiment runner decides itself)
@@ -318,12 +319,16 @@ class World:
         """Execute at once the coming control steps in which nothing can happen (none if the
         next one may be an event): what :meth:`control_step` would do to each of them, with
         the world's own safety model deciding (none when the model has no quiet band)."""
-        band = self.monitor.quiet_band()
-        hum_coast = self.human_motion.coast(self.agents[Owner.HUMAN])
-        if band is None or hum_coast is None:
+        monitor = self.monitor
+        band = monitor.quiet_band()
+        if band is None:
             return
-        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
-        rob_coast = STILL if self.monitor.stopped else self.phases.coast(rob)
+        hum = self.agents[Owner.HUMAN]
+        hum_coast = self.human_motion.coast(hum)
+        if hum_coast is None:
+            return
+        rob = self.agents[Owner.ROBOT]
+        rob_coast = STILL if monitor.stopped else self.phases.coast(rob)
         c = self.config
         leap = ordinary_steps(
             rob,
@@ -331,7 +336,7 @@ class World:
             hum,
             hum_coast,
             band,
-            self.monitor.quiet_floor_m,
+            monitor.quiet_floor_m,
             self.time_s,
             c.control_step_s,
             c.max_episode_s,
@@ -342,12 +347,19 @@ class World:
         self.time_s = leap.time_s
         self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
         self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
-        self.monitor.update_quiet(leap.min_clearance_m)
+        monitor.update_quiet(leap.min_clearance_m)
 
     def _release(self, ag: ArmMotion, block: str | None) -> None:
         """Put down the block an arm released in this step (the board changes at release)."""
         if block is not None:
             self.state = self.state.moved(block, ag.action.target)
+
+
+@functools.lru_cache(maxsize=64)
+def _rest_poses(geometry: TableGeometry) -> dict[Owner, tuple[float, float]]:
+    """[rad] each arm's rest configuration: pure geometry (an inverse kinematics per arm),
+    computed once per table (a world is built for every episode)."""
+    return {o: tuple(map(float, geometry.rest_configuration(o))) for o in Owner}
 
 
 def simulate_episode(
