@@ -6,8 +6,11 @@ import json
 import math
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sharedtable.cli import run
+from sharedtable.errors import SharedTableError
 from sharedtable.safety import (
     SAFETY_MODELS,
     SafetyContext,
@@ -83,3 +86,79 @@ def test_safety_stop_and_the_default_give_identical_metrics(layout, robot):
     stop = _simulate([*base, "--safety", "stop"])
     assert stop == default
     assert default["slowdown_time_s"] == 0.0 and default["min_separation_margin_m"] >= 0.0
+
+
+class _StopAsFirstWritten:
+    """``stop``'s rules as first written (``min()``, the ``stopped`` property): the reference
+    of the leaner :class:`StopModel` (the same picks, NaN and signed zeros included)."""
+
+    def __init__(self, stop: float, resume: float) -> None:
+        self.stop, self.resume, self.stopped, self.running_min = stop, resume, False, math.inf
+        self.least, self.margin, self.stops, self.contacts, self.contact = (
+            math.inf,
+            math.inf,
+            0,
+            0,
+            False,
+        )
+
+    def update(self, c: float) -> None:
+        if not self.stopped and c < self.stop:
+            self.stopped = True
+            self.stops += 1
+        elif self.stopped and c > self.resume:
+            self.stopped = False
+        self.least = min(self.least, c)
+        self.contacts += (c <= 0.0) and not self.contact
+        self.contact = c <= 0.0
+        if not self.stopped:
+            self.running_min = min(self.running_min, c)
+            self.margin = min(self.margin, c - self.stop)
+
+    def update_quiet(self, low: float) -> None:
+        self.least = min(self.least, low)
+        if not self.stopped:
+            self.running_min = min(self.running_min, low)
+            self.margin = min(self.margin, low - self.stop)
+
+
+CLEARANCES = st.one_of(
+    st.floats(-0.05, 0.3),
+    st.sampled_from([0.0, -0.0, 0.08, 0.09, math.inf, -math.inf, math.nan]),
+)
+
+
+@given(st.lists(st.tuples(st.booleans(), CLEARANCES), max_size=40))
+def test_stop_model_keeps_the_rules_as_first_written(walk):
+    model, ref = StopModel(0.08, 0.09), _StopAsFirstWritten(0.08, 0.09)
+    for quiet, c in walk:
+        if quiet:
+            model.update_quiet(c)
+            ref.update_quiet(c)
+        else:
+            model.update(c)
+            ref.update(c)
+        t = model.tally
+        got = (model.stopped, t.min_clearance_m, t.turn_margin_m, model.stops, model.collisions)
+        want = (ref.stopped, ref.least, ref.margin, ref.stops, ref.contacts)
+        assert repr(got) == repr(want)  # repr: NaN equal to NaN, -0.0 apart from 0.0
+        assert repr(model.quiet_floor_m) == repr(
+            ref.least if ref.stopped else max(ref.least, ref.running_min)
+        )
+
+
+def test_unknown_options_of_a_model_with_named_parameters_are_one_line():
+    def gentle(context, gain=1.0, floor_m=0.0):  # a plug-in's factory with named options
+        return StopModel.from_context(context)
+
+    SAFETY_MODELS.register("gentle", gentle)
+    try:
+        assert make_safety_model("gentle", SafetyContext(), {"gain": 2.0}).stops == 0
+        for _ in range(2):  # the check is remembered: the same answer the second time
+            with pytest.raises(SharedTableError) as err:
+                make_safety_model("gentle", SafetyContext(), {"gain": 2.0, "bogus": 1})
+            assert str(err.value) == (
+                "safety model 'gentle': unknown option(s) bogus (allowed: gain, floor_m)"
+            )
+    finally:
+        SAFETY_MODELS.unregister("gentle")
