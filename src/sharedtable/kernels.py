@@ -242,7 +242,7 @@ def path_at(ts, xs, ys, t):
 
 def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
               h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r,
-              known, min_seen):  # fmt: skip
+              known, min_seen, r_until, r_wait):  # fmt: skip
     """The run-ahead loop of :func:`sharedtable.sim.leap.ordinary_steps` (see there): how many
     control steps from world time ``t`` [s] are ordinary, and the state after them.
 
@@ -254,15 +254,23 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     margin over round-off [m]; ``spare``: its allowance [m] until the first exact clearance,
     ``dev_r`` [m] the robot's distance from its path at the first step; ``known``: the last
     exact clearance [m] (NaN: none); ``min_seen``: the monitor's smallest clearance so far [m].
+    ``r_until``: the robot's planning retry time [s] (a step starting then or later retries);
+    ``r_wait``: > 0 when such a retry fails at once and is rescheduled that much later [s] (an
+    ordinary step), else a retry is an event.
 
-    Returns ``(steps, t, robot clock, human clock, least clearance computed)`` (inf: none).
+    Returns ``(steps, t, robot clock, human clock, least clearance computed)`` (inf: none), then
+    the retries passed and the robot's next retry time [s].
     """
     lo, hi = band
     ahead = 0
     low = math.inf
     floor = max(lo, min_seen)  # a skipped step's clearance stays above this
     steps = 0
+    retries = 0
     while steps < horizon and t < until:  # step ``steps + 1`` starts at ``t``
+        retry = t >= r_until
+        if retry and not r_wait > 0.0:
+            break
         hnext = hclock + h_dt
         rnext = rclock + r_dt
         if hnext >= h_end or rnext >= r_end:
@@ -287,10 +295,13 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
             if c < low:
                 low = c
                 floor = max(lo, min(low, min_seen))
+        if retry:  # the robot's step retries and fails: as PhaseMachine.retry reschedules
+            retries += 1
+            r_until = t + r_wait
         steps += 1
         t += dt
         hclock, rclock = hnext, rnext
-    return steps, t, rclock, hclock, low
+    return steps, t, rclock, hclock, low, retries, r_until
 
 
 def path_rate(ts, xs, ys, w1, w2, t) -> float:
@@ -317,7 +328,8 @@ def path_rate(ts, xs, ys, w1, w2, t) -> float:
 
 def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
                h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
-               known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen):  # fmt: skip
+               known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until,
+               r_wait):  # fmt: skip
     """The whole arithmetic of :func:`sharedtable.sim.leap.ordinary_steps` (see there): the
     per-step reach of each arm on its path (:func:`path_rate` times ``dt`` [s], with a
     relative margin of 1e-6), how far each stands from its path's point at its clock, the
@@ -325,7 +337,8 @@ def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_
     the arms at the ``*_then`` configurations [rad]), then :func:`run_ahead`, and the arms'
     configurations after it [rad]. Arguments otherwise as :func:`run_ahead` takes them.
 
-    Returns ``(steps, t, robot clock, human clock, least clearance, rq1, rq2, hq1, hq2)``.
+    Returns ``(steps, t, robot clock, human clock, least clearance, rq1, rq2, hq1, hq2,
+    retries, robot's next retry time)``.
     """
     rw1, rw2, hw1, hw2 = rarm[3] + rarm[4], rarm[4], harm[3] + harm[4], harm[4]
     reach, dev_r, dev_h = 0.0, 0.0, 0.0
@@ -342,16 +355,16 @@ def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_
         moved_r = rw1 * abs(rq1 - rq1_then) + rw2 * abs(rq2 - rq2_then)
         moved_h = hw1 * abs(hq1 - hq1_then) + hw2 * abs(hq2 - hq2_then)
         spare += moved_r + moved_h + dev_r + dev_h
-    steps, t, rclock, hclock, low = run_ahead(
+    steps, t, rclock, hclock, low, retries, r_until = run_ahead(
         rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
         h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r, known,
-        min_seen,
+        min_seen, r_until, r_wait,
     )  # fmt: skip
     if r_on:
         rq1, rq2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
     if h_on:
         hq1, hq2 = path_at(hpath[0], hpath[1], hpath[2], hclock)
-    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2
+    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until
 
 
 _KERNELS = ("segment_distance", "arm_links", "links_distance", "arm_to_links_distance")

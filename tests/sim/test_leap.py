@@ -172,12 +172,17 @@ def arm_motion(owner, arm, q) -> ArmMotion:
     return ArmMotion(owner, arm, 2.0, q, q)
 
 
-def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon):
-    """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed."""
+def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon, wait=0.0):
+    """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed (with
+    ``wait`` > 0 the robot's retries fail at once, each rescheduled ``wait`` later)."""
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
-    until = min(max_t, rc.until_time_s, hc.until_time_s)
+    until = (
+        min(max_t, hc.until_time_s) if wait > 0 else min(max_t, rc.until_time_s, hc.until_time_s)
+    )
     rclock, hclock, rq, low, steps = rc.clock_s, hc.clock_s, rob.q, math.inf, 0
+    retry_at, retries = rc.until_time_s, 0
     while steps < horizon and t < until:
+        retry = t >= retry_at
         hn = hclock + dt if hc.advances else hclock
         rn = rclock + dt if rc.advances else rclock
         if (hc.advances and hn >= hc.end_s - 1e-9) or (rc.advances and rn >= rc.end_s - 1e-9):
@@ -187,10 +192,12 @@ def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, ho
         if not lo < c < band[1]:
             break
         low = min(low, c)
+        if retry:
+            retries, retry_at = retries + 1, t + wait
         steps, t, hclock, rclock = steps + 1, t + dt, hn, rn
         if rc.traj:
             rq = rc.traj.at(rclock)
-    return steps, t, rclock, hclock, low
+    return steps, t, rclock, hclock, low, retries, retry_at
 
 
 START_S = 0.4  # [s] world time at the start of a scenario
@@ -283,9 +290,11 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
         if rng.random() < 0.3:
             hq_then = (hq[0] + float(rng.normal(0, 0.05)), hq[1] + float(rng.normal(0, 0.05)))
         last = (arm_clearance(ROBOT, rq_then, HUMAN, hq_then), rq_then, hq_then)
-    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last)
-    steps, t_end, rclock, hclock, low = brute_force(
-        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096
+    # Sometimes the robot's retries (a retry coast) fail at once: ordinary steps, counted.
+    wait = float(rng.choice([0.0, 0.1, 0.07])) if rc.until_time_s < math.inf else 0.0
+    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last, wait)
+    steps, t_end, rclock, hclock, low, retries, retry_at = brute_force(
+        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096, wait
     )
     if steps == 0:
         assert got is None
@@ -301,6 +310,7 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
     assert min(min_seen, got.min_clearance_m) == min(min_seen, low)
     assert got.robot_q == (rc.traj.at(rclock) if rc.traj else rq)
     assert got.human_q == (hc.traj.at(hclock) if hc.traj else hq)
+    assert (got.robot_retries, got.robot_retry_at_s) == (retries, retry_at)
 
 
 def clearances(rob, rc, hum, hc, t, dt, max_t) -> list[float]:

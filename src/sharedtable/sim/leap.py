@@ -3,7 +3,8 @@
 Between events both arms only *coast* (:class:`~sharedtable.sim.motion.Coast`): each stands
 still, dwells (its phase clock advances) or follows its planned trajectory, the safety model
 keeps its command and only lowers its minima (clearance, margin), and nothing is planned. An
-*event* is whatever else a control step may do: a phase ends, a blocked query is retried, the
+*event* is whatever else a control step may do: a phase ends, a blocked query is retried (but
+the robot's retry of a query known to fail again, which is only counted and rescheduled), the
 episode hits its time limit, the model stops or resumes the robot or a contact begins or ends,
 or a human motion model's own rule for its steps fails (:meth:`HumanMotionModel.coast`). The
 clearances in which the model is quiet are its own (:meth:`SafetyModel.quiet_band`); a model
@@ -57,6 +58,8 @@ class Leap(NamedTuple):
     robot_q: tuple[float, float]  # [rad] the robot's configuration after them
     human_q: tuple[float, float]  # [rad] the human's
     min_clearance_m: float  # [m] the smallest clearance the monitor observed in them
+    robot_retries: int = 0  # the robot's planning retries in them that failed at once
+    robot_retry_at_s: float = math.inf  # [s] the robot's next retry time after them
 
 
 def ordinary_steps(
@@ -70,6 +73,7 @@ def ordinary_steps(
     dt: float,
     max_time_s: float,
     last: tuple[float, tuple[float, float], tuple[float, float]] | None = None,
+    retry_wait_s: float = 0.0,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -92,12 +96,17 @@ def ordinary_steps(
         last: the clearance [m] the monitor observed in the control step just executed, with
             the robot's and the human's configurations [rad] it was measured at; None if
             unknown. A bound from it may settle the first steps.
+        retry_wait_s: > 0 when the robot's coast's ``until_time_s`` is a planning retry
+            that fails at once (:meth:`PhaseMachine.retry_fails
+            <sharedtable.sim.motion.PhaseMachine.retry_fails>`): its steps are ordinary, each
+            rescheduling the retry this much later [s] from its own start; 0: a retry is an
+            event.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
     """
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
-    until = min(max_time_s, rc.until_time_s, hc.until_time_s)
+    until = min(max_time_s, hc.until_time_s)  # and the robot's: ``rc.until_time_s``
     r_end = rc.end_s - _END_S if rc.advances else math.inf
     h_end = hc.end_s - _END_S if hc.advances else math.inf
     r_dt = dt if rc.advances else 0.0
@@ -112,16 +121,17 @@ def ordinary_steps(
         known, (rq_then, hq_then) = math.nan, (rob.q, hum.q)
     else:
         known, rq_then, hq_then = last
-    steps, t, rclock, hclock, low, *qs = kernels.leap_ahead(
+    steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at = kernels.leap_ahead(
         rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rc.clock_s,
         r_dt, r_end, rob.q[0], rob.q[1],
         harm.kernel_args, (htraj or _NO_PATH).kernel_path(), htraj is not None, hc.clock_s,
         h_dt, h_end, hum.q[0], hum.q[1],
         (rarm.radius, harm.radius), (lo, band[1]), time_s, dt, until, HORIZON_STEPS, SLACK_M,
         last is not None, known, rq_then[0], rq_then[1], hq_then[0], hq_then[1], min_seen_m,
+        rc.until_time_s, retry_wait_s,
     )  # fmt: skip
     if steps == 0:
         return None
-    rq = (qs[0], qs[1]) if rtraj else rob.q
-    hq = (qs[2], qs[3]) if htraj else hum.q
-    return Leap(steps, t, rclock, hclock, rq, hq, low)
+    rq = (rq1, rq2) if rtraj else rob.q
+    hq = (hq1, hq2) if htraj else hum.q
+    return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at)

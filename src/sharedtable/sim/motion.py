@@ -301,18 +301,28 @@ class PhaseMachine:
         standing as they stood (the same configuration objects: not moved since), in the same
         phase of the same action, fails at once, counted and rescheduled as the planner's
         failure."""
-        query = None
-        if self.same_answers and isinstance(other, ArmMotion):
-            query = (ag.phase, ag.action, ag.q, other.arm, other.q)
-            last = ag.failed_query
-            if last is not None and all(a is b for a, b in zip(query, last, strict=True)):
-                self.motion.replans += 1
-                ag.traj = None
-                ag.retry_at = now + self.config.replan_wait_s
-                return False
+        if self.retry_fails(ag, other):
+            self.motion.replans += 1
+            ag.traj = None
+            ag.retry_at = now + self.config.replan_wait_s
+            return False
         planned = self.motion.plan_phase(ag, other, now)
-        ag.failed_query = None if planned else query
+        known = self.same_answers and isinstance(other, ArmMotion)
+        ag.failed_query = None if planned or not known else self._query(ag, other)
         return planned
+
+    def retry_fails(self, ag: ArmMotion, other: Body) -> bool:
+        """Would :meth:`retry` fail at once, without asking the planner (the same query
+        failed last, with both arms standing as they stood)?"""
+        last = ag.failed_query
+        if last is None or ag.traj is not None or not isinstance(other, ArmMotion):
+            return False
+        return all(a is b for a, b in zip(self._query(ag, other), last, strict=True))
+
+    @staticmethod
+    def _query(ag: ArmMotion, other: ArmMotion) -> tuple:
+        """What a blocked phase's query is made of, as objects (compared by identity)."""
+        return (ag.phase, ag.action, ag.q, other.arm, other.q)
 
     def dwell_s(self, ag: ArmMotion) -> float:
         """[s] how long ``ag``'s current (dwelling) phase stands still."""

@@ -330,6 +330,10 @@ class World:
         rob = self.agents[Owner.ROBOT]
         rob_coast = STILL if monitor.stopped else self.phases.coast(rob)
         c = self.config
+        # A blocked robot's retries that would fail at once (the same query, with the human
+        # standing still through the leap: no path to follow) are ordinary steps.
+        still = hum_coast.traj is None and rob.traj is None
+        wait = c.replan_wait_s if still and self.phases.retry_fails(rob, hum) else 0.0
         leap = ordinary_steps(
             rob,
             rob_coast,
@@ -341,9 +345,13 @@ class World:
             c.control_step_s,
             c.max_episode_s,
             self._last_clearance,
+            wait,
         )
         if leap is None:
             return
+        if leap.robot_retries:  # as PhaseMachine.retry counts and reschedules them
+            self.motion.replans += leap.robot_retries
+            rob.retry_at = leap.robot_retry_at_s
         self.time_s = leap.time_s
         self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
         self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
