@@ -242,7 +242,7 @@ def path_at(ts, xs, ys, t):
 
 def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
               h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r,
-              known, min_seen, r_until, r_wait):  # fmt: skip
+              known, min_seen, r_until, r_wait, r_then):  # fmt: skip
     """The run-ahead loop of :func:`sharedtable.sim.leap.ordinary_steps` (see there): how many
     control steps from world time ``t`` [s] are ordinary, and the state after them.
 
@@ -256,10 +256,12 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     exact clearance [m] (NaN: none); ``min_seen``: the monitor's smallest clearance so far [m].
     ``r_until``: the robot's planning retry time [s] (a step starting then or later retries);
     ``r_wait``: > 0 when such a retry fails at once and is rescheduled that much later [s] (an
-    ordinary step), else a retry is an event.
+    ordinary step), else a retry is an event. ``r_then``: the end [s] (minus the tolerance) of
+    the dwell the robot's path runs into at its end, which is then ordinary: the robot stands
+    at the path's last point, its clock from 0 (NaN: the path's end is an event).
 
     Returns ``(steps, t, robot clock, human clock, least clearance computed)`` (inf: none), then
-    the retries passed and the robot's next retry time [s].
+    the retries passed, the robot's next retry time [s] and whether its path ended.
     """
     lo, hi = band
     ahead = 0
@@ -267,13 +269,15 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     floor = max(lo, min_seen)  # a skipped step's clearance stays above this
     steps = 0
     retries = 0
+    ended = False
     while steps < horizon and t < until:  # step ``steps + 1`` starts at ``t``
         retry = t >= r_until
         if retry and not r_wait > 0.0:
             break
         hnext = hclock + h_dt
         rnext = rclock + r_dt
-        if hnext >= h_end or rnext >= r_end:
+        ends = rnext >= r_end
+        if hnext >= h_end or (ends and not (r_on and r_then == r_then)):  # NaN: an event
             break
         ahead += 1
         bound = ahead * reach + spare
@@ -298,10 +302,15 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
         if retry:  # the robot's step retries and fails: as PhaseMachine.retry reschedules
             retries += 1
             r_until = t + r_wait
+        if ends:  # at its path's last point, into the dwell (as PhaseMachine.advance)
+            n = len(rpath[0])
+            rq1, rq2 = rpath[1][n - 1], rpath[2][n - 1]
+            r_on, ended = False, True
+            rnext, r_end, r_then = 0.0, r_then, math.nan
         steps += 1
         t += dt
         hclock, rclock = hnext, rnext
-    return steps, t, rclock, hclock, low, retries, r_until
+    return steps, t, rclock, hclock, low, retries, r_until, ended
 
 
 def path_rate(ts, xs, ys, w1, w2, t) -> float:
@@ -328,8 +337,8 @@ def path_rate(ts, xs, ys, w1, w2, t) -> float:
 
 def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
                h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
-               known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until,
-               r_wait):  # fmt: skip
+               known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait,
+               r_then):  # fmt: skip
     """The whole arithmetic of :func:`sharedtable.sim.leap.ordinary_steps` (see there): the
     per-step reach of each arm on its path (:func:`path_rate` times ``dt`` [s], with a
     relative margin of 1e-6), how far each stands from its path's point at its clock, the
@@ -338,7 +347,7 @@ def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_
     configurations after it [rad]. Arguments otherwise as :func:`run_ahead` takes them.
 
     Returns ``(steps, t, robot clock, human clock, least clearance, rq1, rq2, hq1, hq2,
-    retries, robot's next retry time)``.
+    retries, robot's next retry time, robot's path ended)``.
     """
     rw1, rw2, hw1, hw2 = rarm[3] + rarm[4], rarm[4], harm[3] + harm[4], harm[4]
     reach, dev_r, dev_h = 0.0, 0.0, 0.0
@@ -355,16 +364,19 @@ def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_
         moved_r = rw1 * abs(rq1 - rq1_then) + rw2 * abs(rq2 - rq2_then)
         moved_h = hw1 * abs(hq1 - hq1_then) + hw2 * abs(hq2 - hq2_then)
         spare += moved_r + moved_h + dev_r + dev_h
-    steps, t, rclock, hclock, low, retries, r_until = run_ahead(
+    steps, t, rclock, hclock, low, retries, r_until, ended = run_ahead(
         rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
         h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r, known,
-        min_seen, r_until, r_wait,
+        min_seen, r_until, r_wait, r_then,
     )  # fmt: skip
-    if r_on:
+    if ended:
+        n = len(rpath[0])
+        rq1, rq2 = rpath[1][n - 1], rpath[2][n - 1]
+    elif r_on:
         rq1, rq2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
     if h_on:
         hq1, hq2 = path_at(hpath[0], hpath[1], hpath[2], hclock)
-    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until
+    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until, ended
 
 
 _KERNELS = ("segment_distance", "arm_links", "links_distance", "arm_to_links_distance")

@@ -172,20 +172,24 @@ def arm_motion(owner, arm, q) -> ArmMotion:
     return ArmMotion(owner, arm, 2.0, q, q)
 
 
-def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon, wait=0.0):
+def brute_force(
+    rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon, wait=0.0, then=None
+):
     """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed (with
-    ``wait`` > 0 the robot's retries fail at once, each rescheduled ``wait`` later)."""
+    ``wait`` > 0 the robot's retries fail at once, each rescheduled ``wait`` later; with a
+    dwell ``then`` [s] its path's end runs into that dwell, at the path's last point)."""
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
     until = (
         min(max_t, hc.until_time_s) if wait > 0 else min(max_t, rc.until_time_s, hc.until_time_s)
     )
     rclock, hclock, rq, low, steps = rc.clock_s, hc.clock_s, rob.q, math.inf, 0
-    retry_at, retries = rc.until_time_s, 0
+    retry_at, retries, r_traj, r_end, ended = rc.until_time_s, 0, rc.traj, rc.end_s, False
     while steps < horizon and t < until:
         retry = t >= retry_at
         hn = hclock + dt if hc.advances else hclock
         rn = rclock + dt if rc.advances else rclock
-        if (hc.advances and hn >= hc.end_s - 1e-9) or (rc.advances and rn >= rc.end_s - 1e-9):
+        ends = rc.advances and rn >= r_end - 1e-9
+        if (hc.advances and hn >= hc.end_s - 1e-9) or (ends and (then is None or not r_traj)):
             break
         hq = hc.traj.at(hn) if hc.traj else hum.q
         c = arm_clearance(ROBOT, rq, HUMAN, hq)
@@ -194,10 +198,19 @@ def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, ho
         low = min(low, c)
         if retry:
             retries, retry_at = retries + 1, t + wait
+        if ends:
+            rq, r_traj, rn, r_end, then, ended = (
+                r_traj.at(r_traj.duration),
+                None,
+                0.0,
+                then,
+                None,
+                True,
+            )
         steps, t, hclock, rclock = steps + 1, t + dt, hn, rn
-        if rc.traj:
-            rq = rc.traj.at(rclock)
-    return steps, t, rclock, hclock, low, retries, retry_at
+        if r_traj:
+            rq = r_traj.at(rclock)
+    return steps, t, rclock, hclock, low, retries, retry_at, ended, rq
 
 
 START_S = 0.4  # [s] world time at the start of a scenario
@@ -292,9 +305,11 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
         last = (arm_clearance(ROBOT, rq_then, HUMAN, hq_then), rq_then, hq_then)
     # Sometimes the robot's retries (a retry coast) fail at once: ordinary steps, counted.
     wait = float(rng.choice([0.0, 0.1, 0.07])) if rc.until_time_s < math.inf else 0.0
-    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last, wait)
-    steps, t_end, rclock, hclock, low, retries, retry_at = brute_force(
-        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096, wait
+    # Sometimes the robot's path runs into a dwell at its end: ordinary too.
+    then = [None, 0.2, 0.013][int(rng.integers(3))] if rc.traj else None
+    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last, wait, then)
+    steps, t_end, rclock, hclock, low, retries, retry_at, ended, rq_end = brute_force(
+        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096, wait, then
     )
     if steps == 0:
         assert got is None
@@ -308,9 +323,10 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
     )
     # the monitor's minimum comes out the same (skipped steps were no lower than it)
     assert min(min_seen, got.min_clearance_m) == min(min_seen, low)
-    assert got.robot_q == (rc.traj.at(rclock) if rc.traj else rq)
+    assert got.robot_q == rq_end
     assert got.human_q == (hc.traj.at(hclock) if hc.traj else hq)
     assert (got.robot_retries, got.robot_retry_at_s) == (retries, retry_at)
+    assert got.robot_path_ended == ended
 
 
 def clearances(rob, rc, hum, hc, t, dt, max_t) -> list[float]:

@@ -60,6 +60,7 @@ class Leap(NamedTuple):
     min_clearance_m: float  # [m] the smallest clearance the monitor observed in them
     robot_retries: int = 0  # the robot's planning retries in them that failed at once
     robot_retry_at_s: float = math.inf  # [s] the robot's next retry time after them
+    robot_path_ended: bool = False  # the robot's path ended in them, into its next dwell
 
 
 def ordinary_steps(
@@ -74,6 +75,7 @@ def ordinary_steps(
     max_time_s: float,
     last: tuple[float, tuple[float, float], tuple[float, float]] | None = None,
     retry_wait_s: float = 0.0,
+    robot_then_dwell_s: float | None = None,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -101,6 +103,10 @@ def ordinary_steps(
             <sharedtable.sim.motion.PhaseMachine.retry_fails>`): its steps are ordinary, each
             rescheduling the retry this much later [s] from its own start; 0: a retry is an
             event.
+        robot_then_dwell_s: the dwell [s] of the phase the robot's path runs into at its end
+            when that end neither plans nor releases (:meth:`PhaseMachine.then_dwell_s
+            <sharedtable.sim.motion.PhaseMachine.then_dwell_s>`): ordinary, the robot then
+            standing at the path's last point with its clock from 0; None: an event.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -121,17 +127,19 @@ def ordinary_steps(
         known, (rq_then, hq_then) = math.nan, (rob.q, hum.q)
     else:
         known, rq_then, hq_then = last
-    steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at = kernels.leap_ahead(
+    then = math.nan if robot_then_dwell_s is None else robot_then_dwell_s - _END_S
+    out = kernels.leap_ahead(
         rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rc.clock_s,
         r_dt, r_end, rob.q[0], rob.q[1],
         harm.kernel_args, (htraj or _NO_PATH).kernel_path(), htraj is not None, hc.clock_s,
         h_dt, h_end, hum.q[0], hum.q[1],
         (rarm.radius, harm.radius), (lo, band[1]), time_s, dt, until, HORIZON_STEPS, SLACK_M,
         last is not None, known, rq_then[0], rq_then[1], hq_then[0], hq_then[1], min_seen_m,
-        rc.until_time_s, retry_wait_s,
+        rc.until_time_s, retry_wait_s, then,
     )  # fmt: skip
+    steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at, ended = out
     if steps == 0:
         return None
     rq = (rq1, rq2) if rtraj else rob.q
     hq = (hq1, hq2) if htraj else hum.q
-    return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at)
+    return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at, ended)

@@ -324,6 +324,25 @@ class PhaseMachine:
         """What a blocked phase's query is made of, as objects (compared by identity)."""
         return (ag.phase, ag.action, ag.q, other.arm, other.q)
 
+    def then_dwell_s(self, ag: ArmMotion) -> float | None:
+        """[s] the dwell of the phase ``ag``'s path runs into at its end when that end neither
+        plans nor releases (reach -> grasp, carry -> release), else None."""
+        if ag.phase is Phase.REACH:
+            return self.config.grasp_dwell_s
+        if ag.phase is Phase.CARRY:
+            return self.config.release_dwell_s
+        return None
+
+    def coasted_into_dwell(
+        self, ag: ArmMotion, other: Body, now: float, clock_s: float, q: tuple[float, float]
+    ) -> None:
+        """The world jumped over ``ag``'s path's end (:meth:`then_dwell_s`): the phase done as
+        :meth:`advance` does it (nothing planned), then the dwell's clock [s] after the jump,
+        with ``ag`` at its path's last point ``q`` [rad]."""
+        self._phase_done(ag, other, now)
+        ag.clock = clock_s
+        ag.q = q
+
     def dwell_s(self, ag: ArmMotion) -> float:
         """[s] how long ``ag``'s current (dwelling) phase stands still."""
         c = self.config

@@ -334,6 +334,7 @@ class World:
         # standing still through the leap: no path to follow) are ordinary steps.
         still = hum_coast.traj is None and rob.traj is None
         wait = c.replan_wait_s if still and self.phases.retry_fails(rob, hum) else 0.0
+        then = self.phases.then_dwell_s(rob) if rob_coast.traj is not None else None
         leap = ordinary_steps(
             rob,
             rob_coast,
@@ -346,6 +347,7 @@ class World:
             c.max_episode_s,
             self._last_clearance,
             wait,
+            then,
         )
         if leap is None:
             return
@@ -353,7 +355,10 @@ class World:
             self.motion.replans += leap.robot_retries
             rob.retry_at = leap.robot_retry_at_s
         self.time_s = leap.time_s
-        self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
+        if leap.robot_path_ended:
+            self.phases.coasted_into_dwell(rob, hum, leap.time_s, leap.robot_clock_s, leap.robot_q)
+        else:
+            self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
         self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
         monitor.update_quiet(leap.min_clearance_m)
 
