@@ -317,7 +317,14 @@ class PhaseMachine:
         last = ag.failed_query
         if last is None or ag.traj is not None or not isinstance(other, ArmMotion):
             return False
-        return all(a is b for a, b in zip(self._query(ag, other), last, strict=True))
+        phase, action, q, other_arm, other_q = last  # the objects of ``_query``
+        return (
+            ag.phase is phase
+            and ag.action is action
+            and ag.q is q
+            and other.arm is other_arm
+            and other.q is other_q
+        )
 
     @staticmethod
     def _query(ag: ArmMotion, other: ArmMotion) -> tuple:

@@ -32,6 +32,7 @@ and executes only the others one by one. With ``log_steps`` (one log entry per s
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -331,10 +332,13 @@ class World:
         rob_coast = STILL if monitor.stopped else self.phases.coast(rob)
         c = self.config
         # A blocked robot's retries that would fail at once (the same query, with the human
-        # standing still through the leap: no path to follow) are ordinary steps.
-        still = hum_coast.traj is None and rob.traj is None
-        wait = c.replan_wait_s if still and self.phases.retry_fails(rob, hum) else 0.0
-        then = self.phases.then_dwell_s(rob) if rob_coast.traj is not None else None
+        # standing still through the leap: no path to follow) are ordinary steps; so is the
+        # end of the robot's path where it runs into a dwell.
+        wait, then = 0.0, None
+        if rob_coast.traj is not None:
+            then = self.phases.then_dwell_s(rob)
+        elif rob_coast.until_time_s < math.inf and hum_coast.traj is None:
+            wait = c.replan_wait_s if self.phases.retry_fails(rob, hum) else 0.0
         leap = ordinary_steps(
             rob,
             rob_coast,
