@@ -25,9 +25,9 @@ from sharedtable.policies.timing import HumanTiming
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.goals import phase_goals, rest_goals
 from sharedtable.sim.planning.collision import (
-    AllOf,
     ArmObstacleChecker,
     StateChecker,
+    all_of,
     obstacle_checker,
 )
 from sharedtable.sim.trajectory import Trajectory
@@ -168,7 +168,6 @@ class MotionPlanner:
         self.rng = rng
         self.replans = 0
         self.planning_time_s = 0.0  # [s] wall-clock time spent planning
-        self._keep_out: dict[tuple, ArmObstacleChecker] = {}
 
     def checker(self, ag: ArmMotion, other: Body):
         """The obstacle constraint of ``ag``'s next motion (``other``: the body it avoids; the
@@ -176,19 +175,14 @@ class MotionPlanner:
         margin = self.config.planning_margin_for(ag.owner is Owner.ROBOT)
         checker = other.checker_for(ag.arm, margin)
         if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
-            checker = AllOf([checker, self.keep_out(ag, other)])
+            checker = all_of([checker, self.keep_out(ag, other)])
         return checker.relaxed_for(np.array(ag.q))
 
     def keep_out(self, ag: ArmMotion, other: ArmMotion) -> ArmObstacleChecker:
-        """``ag`` clear of ``other`` at rest by the release clearance (+5 mm); built once (a
-        checker is a pure function of its key)."""
-        key = (ag.arm, other.arm, other.rest)
-        if key not in self._keep_out:
-            margin = self.release_m + 0.005
-            self._keep_out[key] = ArmObstacleChecker(
-                ag.arm, other.arm, np.array(other.rest), margin
-            )
-        return self._keep_out[key]
+        """``ag`` clear of ``other`` at rest by the release clearance (+5 mm); built once per
+        process (:func:`~sharedtable.sim.planning.collision.obstacle_checker`: a checker is a
+        pure function of its key)."""
+        return obstacle_checker(ag.arm, other.arm, other.rest, self.release_m + 0.005)
 
     def goal_configs(self, ag: ArmMotion) -> list[np.ndarray]:
         """IK goals for the agent's current phase, preferred branch first

@@ -14,6 +14,7 @@ from typing import Generic, TypeVar
 
 V = TypeVar("V")
 
+_MISSING = object()  # no value cached (a miss costs no exception)
 _ALL: list[LruCache] = []
 
 
@@ -36,9 +37,8 @@ class LruCache(Generic[V]):
     def get(self, key: Hashable, compute: Callable[[], V]) -> V:
         """The cached value of ``key``, else ``compute()`` (stored, evicting the oldest)."""
         data = self._data
-        try:
-            value = data[key]
-        except KeyError:
+        value = data.get(key, _MISSING)
+        if value is _MISSING:
             self.misses += 1
             value = compute()
             data[key] = value

@@ -87,6 +87,8 @@ class ArmObstacleChecker:
         # straight line from the start, once per goal), and its relaxed or tightened twins
         # share them (the clearance does not depend on the margin).
         self._clearances: dict[tuple[float, float], float] = {}
+        # Its twins by margin [m] (:meth:`_with_margin`), which share those clearances.
+        self._twins: dict[float, ArmObstacleChecker] = {}
 
     _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
 
@@ -154,9 +156,14 @@ class ArmObstacleChecker:
         return self._with_margin(self.margin + delta)
 
     def _with_margin(self, margin: float) -> ArmObstacleChecker:
-        """The same obstacle with another margin [m], sharing the clearances computed."""
-        twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
-        twin._clearances = self._clearances
+        """The same obstacle with another margin [m], sharing the clearances computed; made
+        once per margin (a checker is a pure function of its key)."""
+        twin = self._twins.get(margin)
+        if twin is None:
+            twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
+            twin._clearances = self._clearances
+            if len(self._twins) < self._CLEARANCES_KEPT:
+                self._twins[margin] = twin
         return twin
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
@@ -280,7 +287,11 @@ class AllOf:
         return self.checkers[0].dense_limits
 
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
-        return AllOf([c.relaxed_for(q_start) for c in self.checkers])
+        """Every member relaxed for ``q_start``; this checker itself when none changes."""
+        relaxed = [c.relaxed_for(q_start) for c in self.checkers]
+        if all(r is c for r, c in zip(relaxed, self.checkers, strict=True)):
+            return self
+        return all_of(relaxed)
 
     def tightened(self, delta: float) -> AllOf:
         return AllOf([c.tightened(delta) for c in self.checkers])
@@ -319,6 +330,16 @@ class AllOf:
 
     def segment_valid(self, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
         return segment_valid(self, qa, qb, step)
+
+
+_ALL_OF: LruCache[AllOf] = LruCache("combined checkers", 256)
+
+
+def all_of(checkers: list[ArmObstacleChecker]) -> AllOf:
+    """The :class:`AllOf` of ``checkers``, one per list of member objects (cached by their
+    identities, which the cached value keeps alive): its prepared kernel arguments are
+    reused while the members are (:func:`obstacle_checker` caches those)."""
+    return _ALL_OF.get(tuple(map(id, checkers)), lambda: AllOf(list(checkers)))
 
 
 def segment_valid(

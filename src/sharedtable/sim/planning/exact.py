@@ -131,15 +131,16 @@ class ExactGridPlanner:
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
         params = (self.grid, self.step, self.relax_passes, self.refine_rounds)
-        key = (*params, start.tobytes(), goal.tobytes())
-        res = _RESULTS.get(key + (checker.key,), lambda: self._plan(start, goal, checker))
+        key = (params, start.tobytes(), goal.tobytes(), checker.key)
+        res = _RESULTS.get(key, lambda: self._plan(start, goal, checker))
         path = res.path.copy() if res.path is not None else None
         return PlanResult(path, res.status, time.perf_counter() - t0)
 
     def _plan(self, start, goal, checker) -> PlanResult:
-        if not checker.valid(*goal):
+        (s0, s1), (g0, g1) = start.tolist(), goal.tolist()  # plain floats: scalar calls
+        if not checker.valid(g0, g1):
             return PlanResult(None, "goal-blocked")
-        if checker.segment_valid(start, goal, self.step):
+        if checker.segment_valid((s0, s1), (g0, g1), self.step):
             return PlanResult(np.array([start, goal]), "straight")
         path = self._grid_path(start, goal, checker)
         if path is None:
