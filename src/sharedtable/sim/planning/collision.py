@@ -129,7 +129,7 @@ class ArmObstacleChecker:
         return (self.arm.radius, self._obs_np[None], np.array([self.other.radius]),
                 np.array([self.margin]))  # fmt: skip
 
-    @property
+    @functools.cached_property
     def dense_limits(self) -> tuple[float, float, float, float]:
         """The joint limits [rad] :meth:`valid_many` compares with, as the kernels take them."""
         lo, hi = self._lim_tol
@@ -294,7 +294,7 @@ class AllOf:
         return all_of(relaxed)
 
     def tightened(self, delta: float) -> AllOf:
-        return AllOf([c.tightened(delta) for c in self.checkers])
+        return all_of([c.tightened(delta) for c in self.checkers])
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         return self.checkers[0].clearance(q)

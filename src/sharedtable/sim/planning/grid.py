@@ -59,9 +59,26 @@ class ConfigGrid:
     order: np.ndarray
 
     def near(self, q: np.ndarray, reach: np.ndarray) -> np.ndarray:
-        """The nodes (increasing) within ``reach`` (2,) [rad] of ``q`` along each joint."""
-        i, j = (self._within(k, float(q[k]), float(reach[k])) for k in (0, 1))
-        return np.array([a * self.n + b for a in i for b in j], dtype=np.intp)
+        """The nodes (increasing) within ``reach`` (2,) [rad] of ``q`` along each joint
+        (read-only; remembered per ``(q, reach)``: the planner asks about the same ends again
+        and again, once per goal and per retry)."""
+        key = (float(q[0]), float(q[1]), float(reach[0]), float(reach[1]))
+        memo = self._near_memo
+        nodes = memo.get(key)
+        if nodes is None:
+            i, j = self._within(0, key[0], key[2]), self._within(1, key[1], key[3])
+            nodes = np.array([a * self.n + b for a in i for b in j], dtype=np.intp)
+            nodes.flags.writeable = False
+            if len(memo) >= self._NEAR_KEPT:
+                memo.clear()
+            memo[key] = nodes
+        return nodes
+
+    _NEAR_KEPT = 4096  # answers of :meth:`near` remembered at most (then forgotten at once)
+
+    @functools.cached_property
+    def _near_memo(self) -> dict[tuple[float, float, float, float], np.ndarray]:
+        return {}
 
     def _within(self, k: int, x: float, reach: float) -> list[int]:
         """The indices of the values of joint ``k``'s axis within ``reach`` [rad] of ``x``:

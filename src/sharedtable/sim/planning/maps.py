@@ -233,18 +233,27 @@ def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray
     map: a row whose link 1 is not clear (:meth:`PoseDistances.blocked_rows`) is a wall
     across the grid, which no 4-connected path of free nodes crosses. (A blocked human's
     retries are mostly such queries: the robot's arm cuts the human's free space in two.)"""
-    blocked = None
-    for arm, other, q_other, margin in key:
-        rows = pose_distances(arm, other, q_other, n).blocked_rows(margin)
-        blocked = rows if blocked is None else blocked | rows
-    walls = np.flatnonzero(blocked).tolist()
-    wall = set(walls)
+    walls, wall = _WALLS.get((key, n), lambda: _walls(key, n))
     # A free row's number: how many walls lie before it (rows between the same two walls
     # share it).
     sides = [
         {bisect_left(walls, r) for r in set((x // n).tolist()) if r not in wall} for x in (a, b)
     ]
     return not sides[0] & sides[1]
+
+
+_WALLS: LruCache[tuple[list[int], frozenset[int]]] = LruCache("blocked rows", 256)
+
+
+def _walls(key: tuple[Constraint, ...], n: int) -> tuple[list[int], frozenset[int]]:
+    """The rows of the ``n`` grid that some constraint of ``key`` blocks wholly
+    (:meth:`PoseDistances.blocked_rows`), increasing, and as a set (the same rows)."""
+    blocked = None
+    for arm, other, q_other, margin in key:
+        rows = pose_distances(arm, other, q_other, n).blocked_rows(margin)
+        blocked = rows if blocked is None else blocked | rows
+    walls = np.flatnonzero(blocked).tolist()
+    return walls, frozenset(walls)
 
 
 def grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
