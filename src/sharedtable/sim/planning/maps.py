@@ -174,7 +174,8 @@ class GridMap:
 
     def connected(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Does some free node of ``a`` share a connected component with some of ``b``?"""
-        return bool(np.intersect1d(self.labels[a], self.labels[b]).size)
+        labels = self.labels
+        return not set(labels[a].tolist()).isdisjoint(labels[b].tolist())
 
 
 def _compute_grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
