@@ -15,7 +15,12 @@ from sharedtable.geometry import (
     segment_distance_to_links,
 )
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
-from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker, obstacle_checker
+from sharedtable.sim.planning.collision import (
+    AllOf,
+    ArmObstacleChecker,
+    all_of,
+    obstacle_checker,
+)
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid, grid_links
 from sharedtable.sim.planning.maps import PoseDistances, grid_map, has_grid_map, rows_apart
@@ -181,6 +186,36 @@ def test_cached_obstacle_checker_is_one_per_key_and_behaves_as_a_new_one(arms):
     assert [first.slack(*p) for p in q.tolist()] == [fresh.slack(*p) for p in q.tolist()]
 
 
+def test_relaxed_and_combined_checkers_are_reused_and_behave_as_new_ones(arms):
+    """A checker's relaxed and tightened twins are made once per margin, AllOf.relaxed_for is
+    the checker itself when no member changes, and all_of gives one AllOf per member list:
+    each answers as a checker built afresh from its key."""
+    g, robot, human = arms
+    rng = np.random.default_rng(22)
+    rest = obstacle_checker(robot, human, (0.0, 1.2), 0.05)
+    for _ in range(20):
+        qh = random_q(human, rng)
+        member = obstacle_checker(robot, human, qh, 0.03)
+        both = all_of([member, rest])
+        assert all_of([member, rest]) is both
+        assert member.tightened(0.004) is member.tightened(0.004)
+        q_start = random_q(robot, rng)
+        relaxed = both.relaxed_for(q_start)
+        assert both.relaxed_for(q_start) is relaxed
+        unchanged = all(c.relaxed_for(q_start) is c for c in both.checkers)
+        assert (relaxed is both) == unchanged
+        fresh = AllOf(
+            [ArmObstacleChecker(robot, human, c.q_other, c.margin) for c in relaxed.checkers]
+        )
+        assert relaxed.key == fresh.key
+        q = np.stack([random_q(robot, rng) for _ in range(30)])
+        assert np.array_equal(relaxed.valid_many(q), fresh.valid_many(q))
+        assert [relaxed.slack(*p) for p in q.tolist()] == [fresh.slack(*p) for p in q.tolist()]
+        assert [relaxed.segment_valid(q_start, p, 0.02) for p in q] == [
+            fresh.segment_valid(q_start, p, 0.02) for p in q
+        ]
+
+
 def test_precomputed_kernel_rejects_degenerate_segments():
     z = np.zeros((2, 1))
     with pytest.raises(ValueError, match="positive length"):
@@ -336,6 +371,8 @@ def test_near_nodes_by_window_equal_testing_every_axis_value(arms, x0, x1, cells
     q, reach = np.array([x0, x1]), cells * grid.cell
     got = grid.near(q, reach)
     assert np.array_equal(got, _near_reference(grid, q, reach))
+    again = grid.near(q.copy(), reach.copy())  # remembered: the same answer, read-only
+    assert np.array_equal(again, got) and not again.flags.writeable
     on_node = grid.nodes[int(np.clip(round((x0 - grid.axes[0][0]) / grid.cell[0]), 0, n - 1)) * n]
     assert np.array_equal(grid.near(on_node, reach), _near_reference(grid, on_node, reach))
 

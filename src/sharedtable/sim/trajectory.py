@@ -29,11 +29,13 @@ class Trajectory:
     def __init__(self, path: np.ndarray, speed: float) -> None:
         self.path = np.asarray(path, dtype=float)
         self.speed = speed
-        self._p = [(q0, q1) for q0, q1 in self.path.tolist()]
+        self._p = ps = list(map(tuple, self.path.tolist()))
         t, ts = 0.0, [0.0]
-        for (a0, a1), (b0, b1) in zip(self._p[:-1], self._p[1:], strict=True):
+        a0, a1 = ps[0]
+        for b0, b1 in ps[1:]:
             t += max(abs(b0 - a0), abs(b1 - a1)) / speed
             ts.append(t)
+            a0, a1 = b0, b1
         self._t = ts
         self._kernel_path: tuple | None = None
 
@@ -66,9 +68,11 @@ class Trajectory:
         as lists of floats (which index fast interpreted)."""
         compiled = kernels.compiled()
         if self._kernel_path is None or self._kernel_path[0] is not compiled:
-            path = (self._t, [p[0] for p in self._p], [p[1] for p in self._p])
-            if compiled:
-                path = tuple(np.array(v, dtype=float) for v in path)
+            if compiled:  # the waypoints' own floats, one joint per row
+                joints = np.ascontiguousarray(self.path.T)
+                path = (np.array(self._t), joints[0], joints[1])
+            else:
+                path = (self._t, [p[0] for p in self._p], [p[1] for p in self._p])
             self._kernel_path = (compiled, path)
         return self._kernel_path[1]
 

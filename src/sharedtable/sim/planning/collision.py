@@ -81,7 +81,7 @@ class ArmObstacleChecker:
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
-        self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
+        self._key = ((arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin),)
         # Scalar clearances [m] computed so far, by configuration: a query evaluates its start
         # and goal more than once (relaxing the margin, testing the goal, stepping the
         # straight line from the start, once per goal), and its relaxed or tightened twins
@@ -95,7 +95,7 @@ class ArmObstacleChecker:
     @property
     def key(self) -> tuple[Constraint, ...]:
         """The constraints this checker enforces: ``((arm, other, q_other, margin),)``."""
-        return (self._key,)
+        return self._key
 
     @functools.cached_property
     def _lim_tol(self) -> tuple[np.ndarray, np.ndarray]:
@@ -289,7 +289,7 @@ class AllOf:
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
         """Every member relaxed for ``q_start``; this checker itself when none changes."""
         relaxed = [c.relaxed_for(q_start) for c in self.checkers]
-        if all(r is c for r, c in zip(relaxed, self.checkers, strict=True)):
+        if relaxed == self.checkers:  # members compare by identity: none changed
             return self
         return all_of(relaxed)
 
