@@ -14,7 +14,7 @@ from sharedtable.sim.planning.cache import clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid
-from sharedtable.sim.planning.maps import _compute_grid_map
+from sharedtable.sim.planning.maps import _compute_grid_map, pose_distances
 from sharedtable.sim.planning.search import move_between, move_table
 
 PY = kernels.interpreted  # the reference functions, never compiled
@@ -329,3 +329,32 @@ def test_compiled_maps_give_numpys_free_nodes_and_components(compiled, arms):
     for a, b in zip(got, expected, strict=True):
         assert np.array_equal(a.free, b.free)
         assert np.array_equal(a.labels, b.labels)
+
+
+def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
+    """The rows' elbow bounds and the maps' node slack bounds, compiled, are numpy's floats
+    (seeded obstacle poses and margins, some rows' link-2 distances computed, some not)."""
+    g, robot, human = arms
+    rng = np.random.default_rng(34)
+    rest = (robot, human, tuple(map(float, g.rest_configuration(Owner.HUMAN))), 0.095)
+    keys = []
+    for k in range(40):
+        q = tuple(map(float, _random_q(robot, rng)))
+        keys.append(((human, robot, q, (0.0, 0.005, 0.02)[k % 3]),))
+        keys.append(((robot, human, tuple(map(float, _random_q(human, rng))), 0.02), rest))
+
+    def bounds():
+        clear_caches()
+        maps = [_compute_grid_map(key, 96) for key in keys]  # computes some rows' link 2
+        return [(m.slack_bound, [pose_distances(*c[:3], 96).elbow_bound for c in m.constraints])
+                for m in maps]  # fmt: skip
+
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = bounds()
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = bounds()
+    for (slack, elbows), (slack_np, elbows_np) in zip(got, expected, strict=True):
+        assert np.array_equal(slack, slack_np)
+        assert all(np.array_equal(a, b) for a, b in zip(elbows, elbows_np, strict=True))

@@ -79,8 +79,12 @@ class PoseDistances:
         """(n,) the rows' lower bounds of their link-2 distances [m] (on first use: a query
         answered by :func:`rows_apart` needs only :attr:`link1`)."""
         n, obstacle = self.n, self._obstacle
-        q0, d2, e = obstacle[:2, :, None], obstacle[2:4, :, None], obstacle[4][:, None]
         (ex, ey), _, _ = self._links.link2  # link-2 starts: the elbows (2, n*n), one per row
+        if kernels.compiled():  # one pass, the same floats
+            out = np.empty(n)
+            elbow_bounds(n, ex, ey, obstacle, self.arm.link2, _BOUND_SLACK_M, out)
+            return out
+        q0, d2, e = obstacle[:2, :, None], obstacle[2:4, :, None], obstacle[4][:, None]
         ex, ey = ex[::n] - q0[0], ey[::n] - q0[1]  # (2 links, n)
         t = np.clip((ex * d2[0] + ey * d2[1]) / e, 0.0, 1.0)
         elbow = np.hypot(ex - t * d2[0], ey - t * d2[1]).min(0)
@@ -164,6 +168,14 @@ class GridMap:
     @functools.cached_property
     def slack_bound(self) -> np.ndarray:
         n = self.grid.n
+        if kernels.compiled():  # one pass per constraint, the same floats
+            out = np.empty(n * n)
+            for k, (arm, other, q_other, margin) in enumerate(self.constraints):
+                d = pose_distances(arm, other, q_other, n)
+                slack_bounds_into(n, d.link1, d.elbow_bound, d._done, d._link2,
+                                  arm.radius + other.radius, margin, k == 0, out)  # fmt: skip
+            out.flags.writeable = False
+            return out
         out = None
         for arm, other, q_other, margin in self.constraints:
             lower = pose_distances(arm, other, q_other, n).lower()
@@ -224,7 +236,39 @@ def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, ob
                     out[i * n + j] = False
 
 
-kernels.register(globals(), ("and_free_nodes",))
+def elbow_bounds(n, ex, ey, obstacle, link2, slack, out) -> None:
+    """:attr:`PoseDistances.elbow_bound` into ``out`` (n,), row by row (a kernel, the floats
+    of numpy's rule): each row's elbow (``ex[i * n]``, ``ey[i * n]`` [m]) to the nearer of the
+    obstacle's two links (``obstacle`` (5, 2) as :class:`PoseDistances` holds it), less the
+    link-2 length and ``slack`` [m]."""
+    for i in range(n):
+        least = 0.0
+        for k in range(2):
+            x = ex[i * n] - obstacle[0, k]
+            y = ey[i * n] - obstacle[1, k]
+            t = (x * obstacle[2, k] + y * obstacle[3, k]) / obstacle[4, k]
+            t = 1.0 if t > 1.0 else (t if t > 0.0 else 0.0)  # numpy.clip of a finite t
+            d = np.hypot(x - t * obstacle[2, k], y - t * obstacle[3, k])  # the C library's
+            if k == 0 or d < least:
+                least = d
+        out[i] = least - link2 - slack
+
+
+def slack_bounds_into(n, link1, elbow_bound, done, link2, rr, margin, first, out) -> None:
+    """One constraint's part of :attr:`GridMap.slack_bound` (a kernel, numpy's floats): per
+    node, the lower bound of its distance (:meth:`PoseDistances.lower`) less the radii sum
+    ``rr`` and ``margin`` [m], into ``out`` (n*n,) if ``first``, else the least of it and
+    ``out``."""
+    for i in range(n):
+        for j in range(n):
+            v = link2[i, j] if done[i] else elbow_bound[i]
+            low = link1[i] if link1[i] < v else v
+            s = low - rr - margin
+            if first or s < out[i * n + j]:
+                out[i * n + j] = s
+
+
+kernels.register(globals(), ("and_free_nodes", "elbow_bounds", "slack_bounds_into"))
 
 
 def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray) -> bool:
