@@ -14,7 +14,7 @@ from sharedtable.sim.planning.cache import clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid
-from sharedtable.sim.planning.maps import _compute_grid_map, pose_distances
+from sharedtable.sim.planning.maps import _BOUND_SLACK_M, _compute_grid_map, pose_distances
 from sharedtable.sim.planning.search import move_between, move_table
 
 PY = kernels.interpreted  # the reference functions, never compiled
@@ -358,3 +358,10 @@ def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
     for (slack, elbows), (slack_np, elbows_np) in zip(got, expected, strict=True):
         assert np.array_equal(slack, slack_np)
         assert all(np.array_equal(a, b) for a, b in zip(elbows, elbows_np, strict=True))
+    # The kernels interpreted give the same floats (a few poses: they are slow so).
+    for key, (_, elbows_np) in list(zip(keys, expected, strict=True))[:4]:
+        d = pose_distances(*key[0][:3], 96)
+        (ex, ey), _, _ = d._links.link2
+        out = np.empty(96)
+        PY["elbow_bounds"](96, ex, ey, d._obstacle, d.arm.link2, _BOUND_SLACK_M, out)
+        assert np.array_equal(out, elbows_np[0])
