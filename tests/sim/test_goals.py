@@ -45,6 +45,9 @@ configurations = st.tuples(
 def test_phase_goals_equal_the_numpy_rule(arm, q_now, k):
     xy = GEOMETRY.location_xy(LOCATIONS[k])
     assert same(phase_goals(ARMS[arm], xy, q_now), reference_goals(ARMS[arm], xy, q_now))
+    again = phase_goals(ARMS[arm], np.array(xy), tuple(q_now))  # remembered: the same goals
+    assert same(again, reference_goals(ARMS[arm], xy, q_now))
+    assert not any(g.flags.writeable for g in again)
 
 
 @pytest.mark.parametrize("arm", list(ARMS))

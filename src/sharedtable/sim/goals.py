@@ -73,8 +73,34 @@ def _nearest(sols, indices, ref: tuple[float, float]) -> int:
 def phase_goals(arm: ArmGeometry, xy: np.ndarray, q_now: tuple[float, float]) -> list[np.ndarray]:
     """The goals of a reach or carry to hand position ``xy`` [m] from ``q_now`` [rad]: the
     preferred branch (:meth:`ArmGeometry.choose_ik` with ``q_now`` as reference) first, then the
-    other; within each branch its windings, the one nearest the current ``q1`` first."""
-    table = ik_table(arm, float(xy[0]), float(xy[1]))
+    other; within each branch its windings, the one nearest the current ``q1`` first.
+
+    The goals are read-only arrays, remembered per ``(arm, xy, q_now)``: an arm that waits
+    for a blocked motion asks for the same goals again on every retry."""
+    x, y = float(xy[0]), float(xy[1])
+    key = (arm, x, y, float(q_now[0]), float(q_now[1]))
+    goals = _GOALS.get(key)
+    if goals is None:
+        goals = _readonly(_phase_goals(arm, x, y, q_now, xy))
+        if len(_GOALS) >= _GOALS_KEPT:
+            _GOALS.clear()
+        _GOALS[key] = goals
+    return list(goals)
+
+
+_GOALS: dict[tuple, tuple[np.ndarray, ...]] = {}  # phase_goals' answers
+_GOALS_KEPT = 4096  # answers remembered at most (then forgotten at once)
+
+
+def _readonly(goals: list[np.ndarray]) -> tuple[np.ndarray, ...]:
+    for g in goals:
+        g.flags.writeable = False
+    return tuple(goals)
+
+
+def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now, xy) -> list[np.ndarray]:
+    """:func:`phase_goals` computed."""
+    table = ik_table(arm, x, y)
     if not table.sols:
         return reference_goals(arm, xy, q_now)  # out of reach: fails as it always did
     pref = table.depth_choice
