@@ -54,6 +54,7 @@ def _search(fn, grid, free, banned, moves, lengths, ends, seq):
     return fn(
         grid.n, *seq(*grid.axes, free, banned), seq(*moves), seq(lengths)[0],
         *seq(s, sw, g, gw), float(q[0]), float(q[1]),
+        *search.work_space(seq(free)[0], seq is _arrays),
     )  # fmt: skip
 
 

@@ -55,7 +55,8 @@ class _GridSearch:
         grid = gm.grid
         self.n = grid.n
         self.moves, self.lengths = move_table(*map(float, grid.cell))
-        seq = _as_arrays if kernels.compiled() else _as_lists
+        self.compiled = kernels.compiled()
+        seq = _as_arrays if self.compiled else _as_lists
         self.seq = seq
         self.graph = (*seq(*grid.axes, gm.free), seq(np.zeros(grid.n * grid.n, dtype=np.int64))[0])
         self.tables = (seq(*self.moves), seq(self.lengths)[0])
@@ -72,7 +73,7 @@ class _GridSearch:
         ``starts`` by ``start_w`` [rad]) to the virtual goal at ``goal`` [rad] (likewise)."""
         return search.grid_astar(
             self.n, *self.graph, *self.tables, *self.seq(starts, start_w, goals, goal_w),
-            float(goal[0]), float(goal[1]),
+            float(goal[0]), float(goal[1]), *search.work_space(self.graph[2], self.compiled),
         )  # fmt: skip
 
 

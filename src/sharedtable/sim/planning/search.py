@@ -61,8 +61,24 @@ def move_between(n: int, a: int, b: int, moves) -> int:
     return -1
 
 
+def work_space(free, arrays: bool) -> tuple:
+    """The search state :func:`grid_astar` fills, initialised for the free nodes ``free``
+    (n*n,): the path lengths ``g`` [rad] (inf) and predecessors (-1) of the ``n*n + 2`` nodes,
+    which are closed (False), the nodes no move enters (``shut``: those not free) and the
+    lengths [rad] of their links to the virtual goal (inf); numpy arrays (``arrays``: for the
+    compiled kernel, where they are several times faster to make and use than lists) or lists
+    (interpreted, where they index fastest)."""
+    nn = len(free)
+    if arrays:
+        return (np.full(nn + 2, math.inf), np.full(nn + 2, -1, dtype=np.int64),
+                np.zeros(nn + 2, dtype=np.bool_), ~np.asarray(free, dtype=np.bool_),
+                np.full(nn, math.inf))  # fmt: skip
+    return ([math.inf] * (nn + 2), [-1] * (nn + 2), [False] * (nn + 2),
+            [not f for f in free], [math.inf] * nn)  # fmt: skip
+
+
 def grid_astar(n, ax0, ax1, free, banned, moves, lengths, starts, start_w, goals, goal_w, goal0,
-               goal1):  # fmt: skip
+               goal1, g, pred, closed, shut, to_goal):  # fmt: skip
     """The grid nodes of a shortest path from the virtual start to the virtual goal, in order
     (a list; empty: none), by the rules of the module docstring.
 
@@ -75,14 +91,11 @@ def grid_astar(n, ax0, ax1, free, banned, moves, lengths, starts, start_w, goals
         starts, start_w: the nodes linked to the virtual start and the links' lengths [rad];
             ``goals``, ``goal_w`` likewise for the goal, which lies at ``(goal0, goal1)``
             [rad].
+        g, pred, closed, shut, to_goal: the search's state, as :func:`work_space` makes it
+            (filled here: ``shut`` marks the nodes not free or closed, which no move enters).
     """
     nn = n * n
     start, goal = nn, nn + 1
-    g = [math.inf] * (nn + 2)
-    pred = [-1] * (nn + 2)
-    closed = [False] * (nn + 2)
-    shut = [not free[v] for v in range(nn)]  # not free, or closed: no move into it
-    to_goal = [math.inf] * nn
     for k in range(len(goals)):
         to_goal[goals[k]] = goal_w[k]
     mdi, mdj, mai, maj, mbi, mbj = moves
