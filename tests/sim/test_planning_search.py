@@ -366,3 +366,28 @@ def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
         out = np.empty(96)
         PY["elbow_bounds"](96, ex, ey, d._obstacle, d.arm.link2, _BOUND_SLACK_M, out)
         assert np.array_equal(out, elbows_np[0])
+
+
+def test_compiled_clearance_of_one_configuration_is_numpys(compiled, arms):
+    """The relaxed margin's clearance of a start, compiled (``dense.clearance_to``), is the
+    vectorised clearance's float, on seeded obstacle poses and configurations near and far;
+    so is the relaxed checker's margin."""
+    g, robot, human = arms
+    rng = np.random.default_rng(35)
+    seen = []
+    for k in range(60):
+        arm, other = (robot, human) if k % 2 else (human, robot)
+        chk = ArmObstacleChecker(arm, other, _random_q(other, rng), 0.05)
+        qs = [_random_q(arm, rng) for _ in range(20)]
+        got = [chk._clearance_of(*map(float, q)) for q in qs]
+        assert got == [float(chk.clearance(q)) for q in qs]
+        seen += got
+        for q in qs:
+            relaxed = chk.relaxed_for(q)
+            compiled._LOADED["compiled"] = False
+            try:
+                fresh = ArmObstacleChecker(arm, other, chk.q_other, 0.05).relaxed_for(q)
+            finally:
+                compiled._LOADED["compiled"] = True
+            assert relaxed.margin == fresh.margin
+    assert sum(c < 0.05 for c in seen) > 20 and sum(c > 0.05 for c in seen) > 20  # both kinds

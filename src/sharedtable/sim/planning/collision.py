@@ -15,6 +15,7 @@ import numpy as np
 
 from sharedtable import kernels
 from sharedtable.geometry import ArmGeometry, arm_links, segment_distance_to_links
+from sharedtable.sim.planning import dense
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.maps import Constraint
 
@@ -144,9 +145,10 @@ class ArmObstacleChecker:
         :meth:`clearance_at`; only a start near or inside the margin pays for the vectorised
         :meth:`clearance`, which sets the relaxed margin exactly as it always did.
         """
-        if self.clearance_at(float(q_start[0]), float(q_start[1])) >= self.margin + _ROUND_OFF_M:
+        q0, q1 = float(q_start[0]), float(q_start[1])
+        if self.clearance_at(q0, q1) >= self.margin + _ROUND_OFF_M:
             return self
-        c = float(self.clearance(q_start))
+        c = self._clearance_of(q0, q1)
         if c >= self.margin:
             return self
         return self._with_margin(max(0.0, c - 1e-3))
@@ -193,6 +195,14 @@ class ArmObstacleChecker:
         dist = segment_distance_to_links(p0, d1, a, self._obs_np)
         dist = np.minimum(dist[:k], dist[k:])  # the nearer of the arm's two links
         return (dist - arm.radius - self.other.radius).reshape(q.shape[:-1])
+
+    def _clearance_of(self, q0: float, q1: float) -> float:
+        """:meth:`clearance` [m] of one configuration, its floats (compiled: in one kernel,
+        :func:`~sharedtable.sim.planning.dense.clearance_to`, tested)."""
+        if kernels.compiled():
+            return dense.clearance_to(self._arm_args, self.arm.radius, self._obs_np,
+                                      self.other.radius, q0, q1)  # fmt: skip
+        return float(self.clearance(np.array([q0, q1])))
 
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of

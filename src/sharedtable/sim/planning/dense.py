@@ -47,6 +47,21 @@ def config_clear(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1) -> bo
     return True
 
 
+def clearance_to(arm, ra, obstacle, radius, q0, q1) -> float:
+    """[m] The clearance of the arm ``arm`` (its five floats) with capsule radius ``ra`` [m]
+    at ``(q0, q1)`` [rad] to one obstacle (``obstacle`` (5, 2) and ``radius`` [m], as
+    :func:`config_clear` takes them): :meth:`ArmObstacleChecker.clearance
+    <sharedtable.sim.planning.collision.ArmObstacleChecker.clearance>` of one configuration,
+    its floats (the arithmetic of :func:`config_clear`)."""
+    bx, by, h, l1, l2 = arm
+    px, py, u1x, u1y, s1, ex, ey, u2x, u2y, s2 = kernels.arm_links(bx, by, h, l1, l2, q0, q1)
+    d = _to_links(px, py, u1x, u1y, s1, obstacle)
+    x = _to_links(ex, ey, u2x, u2y, s2, obstacle)
+    if x < d:  # numpy.minimum of the two links' distances (no NaN here)
+        d = x
+    return d - ra - radius
+
+
 def _to_links(px, py, ux, uy, ua, o) -> float:
     """The distance [m] of one segment to the nearer of two links: one column of
     :func:`sharedtable.kernels.distances_to_links`."""
@@ -199,6 +214,7 @@ kernels.register(
     globals(),
     (
         "config_clear",
+        "clearance_to",
         "_to_links",
         "segment_ok",
         "segments_valid",
