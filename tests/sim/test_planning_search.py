@@ -14,7 +14,7 @@ from sharedtable.sim.planning.cache import clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid
-from sharedtable.sim.planning.maps import _compute_grid_map
+from sharedtable.sim.planning.maps import _BOUND_SLACK_M, _compute_grid_map, pose_distances
 from sharedtable.sim.planning.search import move_between, move_table
 
 PY = kernels.interpreted  # the reference functions, never compiled
@@ -54,6 +54,7 @@ def _search(fn, grid, free, banned, moves, lengths, ends, seq):
     return fn(
         grid.n, *seq(*grid.axes, free, banned), seq(*moves), seq(lengths)[0],
         *seq(s, sw, g, gw), float(q[0]), float(q[1]),
+        *search.work_space(seq(free)[0], seq is _arrays),
     )  # fmt: skip
 
 
@@ -329,3 +330,64 @@ def test_compiled_maps_give_numpys_free_nodes_and_components(compiled, arms):
     for a, b in zip(got, expected, strict=True):
         assert np.array_equal(a.free, b.free)
         assert np.array_equal(a.labels, b.labels)
+
+
+def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
+    """The rows' elbow bounds and the maps' node slack bounds, compiled, are numpy's floats
+    (seeded obstacle poses and margins, some rows' link-2 distances computed, some not)."""
+    g, robot, human = arms
+    rng = np.random.default_rng(34)
+    rest = (robot, human, tuple(map(float, g.rest_configuration(Owner.HUMAN))), 0.095)
+    keys = []
+    for k in range(40):
+        q = tuple(map(float, _random_q(robot, rng)))
+        keys.append(((human, robot, q, (0.0, 0.005, 0.02)[k % 3]),))
+        keys.append(((robot, human, tuple(map(float, _random_q(human, rng))), 0.02), rest))
+
+    def bounds():
+        clear_caches()
+        maps = [_compute_grid_map(key, 96) for key in keys]  # computes some rows' link 2
+        return [(m.slack_bound, [pose_distances(*c[:3], 96).elbow_bound for c in m.constraints])
+                for m in maps]  # fmt: skip
+
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = bounds()
+    finally:
+        compiled._LOADED["compiled"] = True
+    got = bounds()
+    for (slack, elbows), (slack_np, elbows_np) in zip(got, expected, strict=True):
+        assert np.array_equal(slack, slack_np)
+        assert all(np.array_equal(a, b) for a, b in zip(elbows, elbows_np, strict=True))
+    # The kernels interpreted give the same floats (a few poses: they are slow so).
+    for key, (_, elbows_np) in list(zip(keys, expected, strict=True))[:4]:
+        d = pose_distances(*key[0][:3], 96)
+        (ex, ey), _, _ = d._links.link2
+        out = np.empty(96)
+        PY["elbow_bounds"](96, ex, ey, d._obstacle, d.arm.link2, _BOUND_SLACK_M, out)
+        assert np.array_equal(out, elbows_np[0])
+
+
+def test_compiled_clearance_of_one_configuration_is_numpys(compiled, arms):
+    """The relaxed margin's clearance of a start, compiled (``dense.clearance_to``), is the
+    vectorised clearance's float, on seeded obstacle poses and configurations near and far;
+    so is the relaxed checker's margin."""
+    g, robot, human = arms
+    rng = np.random.default_rng(35)
+    seen = []
+    for k in range(60):
+        arm, other = (robot, human) if k % 2 else (human, robot)
+        chk = ArmObstacleChecker(arm, other, _random_q(other, rng), 0.05)
+        qs = [_random_q(arm, rng) for _ in range(20)]
+        got = [chk._clearance_of(*map(float, q)) for q in qs]
+        assert got == [float(chk.clearance(q)) for q in qs]
+        seen += got
+        for q in qs:
+            relaxed = chk.relaxed_for(q)
+            compiled._LOADED["compiled"] = False
+            try:
+                fresh = ArmObstacleChecker(arm, other, chk.q_other, 0.05).relaxed_for(q)
+            finally:
+                compiled._LOADED["compiled"] = True
+            assert relaxed.margin == fresh.margin
+    assert sum(c < 0.05 for c in seen) > 20 and sum(c > 0.05 for c in seen) > 20  # both kinds

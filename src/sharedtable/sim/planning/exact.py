@@ -55,7 +55,8 @@ class _GridSearch:
         grid = gm.grid
         self.n = grid.n
         self.moves, self.lengths = move_table(*map(float, grid.cell))
-        seq = _as_arrays if kernels.compiled() else _as_lists
+        self.compiled = kernels.compiled()
+        seq = _as_arrays if self.compiled else _as_lists
         self.seq = seq
         self.graph = (*seq(*grid.axes, gm.free), seq(np.zeros(grid.n * grid.n, dtype=np.int64))[0])
         self.tables = (seq(*self.moves), seq(self.lengths)[0])
@@ -72,7 +73,7 @@ class _GridSearch:
         ``starts`` by ``start_w`` [rad]) to the virtual goal at ``goal`` [rad] (likewise)."""
         return search.grid_astar(
             self.n, *self.graph, *self.tables, *self.seq(starts, start_w, goals, goal_w),
-            float(goal[0]), float(goal[1]),
+            float(goal[0]), float(goal[1]), *search.work_space(self.graph[2], self.compiled),
         )  # fmt: skip
 
 
@@ -131,15 +132,16 @@ class ExactGridPlanner:
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
         params = (self.grid, self.step, self.relax_passes, self.refine_rounds)
-        key = (*params, start.tobytes(), goal.tobytes())
-        res = _RESULTS.get(key + (checker.key,), lambda: self._plan(start, goal, checker))
+        key = (params, start.tobytes(), goal.tobytes(), checker.key)
+        res = _RESULTS.get(key, lambda: self._plan(start, goal, checker))
         path = res.path.copy() if res.path is not None else None
         return PlanResult(path, res.status, time.perf_counter() - t0)
 
     def _plan(self, start, goal, checker) -> PlanResult:
-        if not checker.valid(*goal):
+        (s0, s1), (g0, g1) = start.tolist(), goal.tolist()  # plain floats: scalar calls
+        if not checker.valid(g0, g1):
             return PlanResult(None, "goal-blocked")
-        if checker.segment_valid(start, goal, self.step):
+        if checker.segment_valid((s0, s1), (g0, g1), self.step):
             return PlanResult(np.array([start, goal]), "straight")
         path = self._grid_path(start, goal, checker)
         if path is None:
