@@ -15,6 +15,7 @@ import numpy as np
 
 from sharedtable import kernels
 from sharedtable.geometry import ArmGeometry, arm_links, segment_distance_to_links
+from sharedtable.sim.planning import dense
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.maps import Constraint
 
@@ -81,19 +82,21 @@ class ArmObstacleChecker:
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
-        self._key = (arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin)
+        self._key = ((arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin),)
         # Scalar clearances [m] computed so far, by configuration: a query evaluates its start
         # and goal more than once (relaxing the margin, testing the goal, stepping the
         # straight line from the start, once per goal), and its relaxed or tightened twins
         # share them (the clearance does not depend on the margin).
         self._clearances: dict[tuple[float, float], float] = {}
+        # Its twins by margin [m] (:meth:`_with_margin`), which share those clearances.
+        self._twins: dict[float, ArmObstacleChecker] = {}
 
     _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
 
     @property
     def key(self) -> tuple[Constraint, ...]:
         """The constraints this checker enforces: ``((arm, other, q_other, margin),)``."""
-        return (self._key,)
+        return self._key
 
     @functools.cached_property
     def _lim_tol(self) -> tuple[np.ndarray, np.ndarray]:
@@ -127,7 +130,7 @@ class ArmObstacleChecker:
         return (self.arm.radius, self._obs_np[None], np.array([self.other.radius]),
                 np.array([self.margin]))  # fmt: skip
 
-    @property
+    @functools.cached_property
     def dense_limits(self) -> tuple[float, float, float, float]:
         """The joint limits [rad] :meth:`valid_many` compares with, as the kernels take them."""
         lo, hi = self._lim_tol
@@ -142,9 +145,10 @@ class ArmObstacleChecker:
         :meth:`clearance_at`; only a start near or inside the margin pays for the vectorised
         :meth:`clearance`, which sets the relaxed margin exactly as it always did.
         """
-        if self.clearance_at(float(q_start[0]), float(q_start[1])) >= self.margin + _ROUND_OFF_M:
+        q0, q1 = float(q_start[0]), float(q_start[1])
+        if self.clearance_at(q0, q1) >= self.margin + _ROUND_OFF_M:
             return self
-        c = float(self.clearance(q_start))
+        c = self._clearance_of(q0, q1)
         if c >= self.margin:
             return self
         return self._with_margin(max(0.0, c - 1e-3))
@@ -154,9 +158,14 @@ class ArmObstacleChecker:
         return self._with_margin(self.margin + delta)
 
     def _with_margin(self, margin: float) -> ArmObstacleChecker:
-        """The same obstacle with another margin [m], sharing the clearances computed."""
-        twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
-        twin._clearances = self._clearances
+        """The same obstacle with another margin [m], sharing the clearances computed; made
+        once per margin (a checker is a pure function of its key)."""
+        twin = self._twins.get(margin)
+        if twin is None:
+            twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
+            twin._clearances = self._clearances
+            if len(self._twins) < self._CLEARANCES_KEPT:
+                self._twins[margin] = twin
         return twin
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
@@ -186,6 +195,14 @@ class ArmObstacleChecker:
         dist = segment_distance_to_links(p0, d1, a, self._obs_np)
         dist = np.minimum(dist[:k], dist[k:])  # the nearer of the arm's two links
         return (dist - arm.radius - self.other.radius).reshape(q.shape[:-1])
+
+    def _clearance_of(self, q0: float, q1: float) -> float:
+        """:meth:`clearance` [m] of one configuration, its floats (compiled: in one kernel,
+        :func:`~sharedtable.sim.planning.dense.clearance_to`, tested)."""
+        if kernels.compiled():
+            return dense.clearance_to(self._arm_args, self.arm.radius, self._obs_np,
+                                      self.other.radius, q0, q1)  # fmt: skip
+        return float(self.clearance(np.array([q0, q1])))
 
     def clearance_at(self, q0: float, q1: float) -> float:
         """Clearance [m] of one configuration, in plain Python: the scalar twin of
@@ -280,10 +297,14 @@ class AllOf:
         return self.checkers[0].dense_limits
 
     def relaxed_for(self, q_start: np.ndarray) -> AllOf:
-        return AllOf([c.relaxed_for(q_start) for c in self.checkers])
+        """Every member relaxed for ``q_start``; this checker itself when none changes."""
+        relaxed = [c.relaxed_for(q_start) for c in self.checkers]
+        if relaxed == self.checkers:  # members compare by identity: none changed
+            return self
+        return all_of(relaxed)
 
     def tightened(self, delta: float) -> AllOf:
-        return AllOf([c.tightened(delta) for c in self.checkers])
+        return all_of([c.tightened(delta) for c in self.checkers])
 
     def clearance(self, q: np.ndarray) -> np.ndarray:
         return self.checkers[0].clearance(q)
@@ -319,6 +340,16 @@ class AllOf:
 
     def segment_valid(self, qa: np.ndarray, qb: np.ndarray, step: float) -> bool:
         return segment_valid(self, qa, qb, step)
+
+
+_ALL_OF: LruCache[AllOf] = LruCache("combined checkers", 256)
+
+
+def all_of(checkers: list[ArmObstacleChecker]) -> AllOf:
+    """The :class:`AllOf` of ``checkers``, one per list of member objects (cached by their
+    identities, which the cached value keeps alive): its prepared kernel arguments are
+    reused while the members are (:func:`obstacle_checker` caches those)."""
+    return _ALL_OF.get(tuple(map(id, checkers)), lambda: AllOf(list(checkers)))
 
 
 def segment_valid(
