@@ -20,7 +20,7 @@ from sharedtable.geometry import arm_clearance
 from sharedtable.layout import load_layout
 from sharedtable.sim.config import SimConfig
 from sharedtable.sim.leap import ordinary_steps
-from sharedtable.sim.motion import STILL, ArmMotion, Coast
+from sharedtable.sim.motion import STILL, ArmMotion, Coast, MotionPlanner, PhaseMachine
 from sharedtable.sim.safety import SafetyMonitor
 from sharedtable.sim.trajectory import Trajectory
 from sharedtable.sim.world import World, simulate_episode
@@ -90,6 +90,37 @@ def test_fast_path_equals_every_step_with_ompl(layouts, planner):
     assert fast == ref
 
 
+@pytest.mark.parametrize("robot", ["task-oriented", "supportive"])
+def test_a_blocked_query_asked_again_unchanged_is_not_planned_again(layouts, robot, monkeypatch):
+    """With the deterministic planner, a blocked query retried with both arms standing where
+    they stood fails at once (``PhaseMachine.retry``), and a backing-off human's retreat from
+    where it stood is the one planned then: the same episodes, replans counted alike, with
+    fewer planner calls."""
+    plan, init = MotionPlanner.first_path, PhaseMachine.__init__
+    calls = []
+
+    def counted(self, start, goals, checker):
+        calls.append(start)
+        return plan(self, start, goals, checker)
+
+    monkeypatch.setattr(MotionPlanner, "first_path", counted)
+    runs, asked = {}, {}
+    for same in (False, True):
+
+        def forced(self, motion, config, rng=None, same_answers=False, same=same):
+            init(self, motion, config, rng, same)
+
+        monkeypatch.setattr(PhaseMachine, "__init__", forced)
+        calls.clear()
+        runs[same] = [
+            snapshot(*simulate_episode(layouts["hard"], robot, "stochastic", seed=seed))
+            for seed in range(4)
+        ]
+        asked[same] = len(calls)
+    assert runs[True] == runs[False]
+    assert asked[True] < asked[False]
+
+
 def test_the_step_log_keeps_every_step(layouts):
     """With ``log_steps`` every step is executed and logged, with the same result."""
     lay = layouts["hard"]
@@ -141,25 +172,45 @@ def arm_motion(owner, arm, q) -> ArmMotion:
     return ArmMotion(owner, arm, 2.0, q, q)
 
 
-def brute_force(rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon):
-    """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed."""
+def brute_force(
+    rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon, wait=0.0, then=None
+):
+    """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed (with
+    ``wait`` > 0 the robot's retries fail at once, each rescheduled ``wait`` later; with a
+    dwell ``then`` [s] its path's end runs into that dwell, at the path's last point)."""
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
-    until = min(max_t, rc.until_time_s, hc.until_time_s)
+    until = (
+        min(max_t, hc.until_time_s) if wait > 0 else min(max_t, rc.until_time_s, hc.until_time_s)
+    )
     rclock, hclock, rq, low, steps = rc.clock_s, hc.clock_s, rob.q, math.inf, 0
+    retry_at, retries, r_traj, r_end, ended = rc.until_time_s, 0, rc.traj, rc.end_s, False
     while steps < horizon and t < until:
+        retry = t >= retry_at
         hn = hclock + dt if hc.advances else hclock
         rn = rclock + dt if rc.advances else rclock
-        if (hc.advances and hn >= hc.end_s - 1e-9) or (rc.advances and rn >= rc.end_s - 1e-9):
+        ends = rc.advances and rn >= r_end - 1e-9
+        if (hc.advances and hn >= hc.end_s - 1e-9) or (ends and (then is None or not r_traj)):
             break
         hq = hc.traj.at(hn) if hc.traj else hum.q
         c = arm_clearance(ROBOT, rq, HUMAN, hq)
         if not lo < c < band[1]:
             break
         low = min(low, c)
+        if retry:
+            retries, retry_at = retries + 1, t + wait
+        if ends:
+            rq, r_traj, rn, r_end, then, ended = (
+                r_traj.at(r_traj.duration),
+                None,
+                0.0,
+                then,
+                None,
+                True,
+            )
         steps, t, hclock, rclock = steps + 1, t + dt, hn, rn
-        if rc.traj:
-            rq = rc.traj.at(rclock)
-    return steps, t, rclock, hclock, low
+        if r_traj:
+            rq = r_traj.at(rclock)
+    return steps, t, rclock, hclock, low, retries, retry_at, ended, rq
 
 
 START_S = 0.4  # [s] world time at the start of a scenario
@@ -252,9 +303,13 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
         if rng.random() < 0.3:
             hq_then = (hq[0] + float(rng.normal(0, 0.05)), hq[1] + float(rng.normal(0, 0.05)))
         last = (arm_clearance(ROBOT, rq_then, HUMAN, hq_then), rq_then, hq_then)
-    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last)
-    steps, t_end, rclock, hclock, low = brute_force(
-        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096
+    # Sometimes the robot's retries (a retry coast) fail at once: ordinary steps, counted.
+    wait = float(rng.choice([0.0, 0.1, 0.07])) if rc.until_time_s < math.inf else 0.0
+    # Sometimes the robot's path runs into a dwell at its end: ordinary too.
+    then = [None, 0.2, 0.013][int(rng.integers(3))] if rc.traj else None
+    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last, wait, then)
+    steps, t_end, rclock, hclock, low, retries, retry_at, ended, rq_end = brute_force(
+        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096, wait, then
     )
     if steps == 0:
         assert got is None
@@ -268,8 +323,10 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
     )
     # the monitor's minimum comes out the same (skipped steps were no lower than it)
     assert min(min_seen, got.min_clearance_m) == min(min_seen, low)
-    assert got.robot_q == (rc.traj.at(rclock) if rc.traj else rq)
+    assert got.robot_q == rq_end
     assert got.human_q == (hc.traj.at(hclock) if hc.traj else hq)
+    assert (got.robot_retries, got.robot_retry_at_s) == (retries, retry_at)
+    assert got.robot_path_ended == ended
 
 
 def clearances(rob, rc, hum, hc, t, dt, max_t) -> list[float]:

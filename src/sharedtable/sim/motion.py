@@ -11,10 +11,11 @@ with no solution is retried after ``replan_wait_s``.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 import time
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -63,12 +64,13 @@ class Phase(enum.Enum):
     RETRACT = "retract"
     WAITING = "waiting"
 
-    @property
+    # Cached on the member (read at every control step: an attribute once computed).
+    @functools.cached_property
     def moving(self) -> bool:
         """A phase that follows a planned trajectory."""
         return self in (Phase.REACH, Phase.CARRY, Phase.RETRACT)
 
-    @property
+    @functools.cached_property
     def dwelling(self) -> bool:
         """A phase that stands still for a dwell time (reaction, grasp, release)."""
         return self in (Phase.REACT, Phase.GRASP, Phase.RELEASE)
@@ -93,6 +95,7 @@ class ArmMotion:
     retry_at: float = -1.0  # [s] world time of the next planning attempt (blocked query)
     released: bool = True  # the action of this turn is complete
     held_block: str | None = None
+    failed_query: tuple | None = None  # the blocked query last retried, if it failed
 
     def __post_init__(self) -> None:
         self.speed = self.speed or self.base_speed
@@ -112,8 +115,7 @@ class ArmMotion:
         return obstacle_checker(arm, self.arm, self.q, margin)
 
 
-@dataclass(frozen=True)
-class Coast:
+class Coast(NamedTuple):
     """What an arm does over the coming control steps as long as nothing happens: the input of
     the event-to-event time advance (:mod:`sharedtable.sim.leap`).
 
@@ -123,6 +125,8 @@ class Coast:
     (within the phase machine's 1e-9 s), at the first step starting at world time
     ``until_time_s`` or later (a planning retry), and at a step after which the arms'
     clearance is not above ``above_clearance_m`` (a model's own rule for its steps).
+
+    A named tuple (made anew at every executed control step: cheap to build).
     """
 
     clock_s: float = 0.0  # [s] the phase clock now
@@ -231,12 +235,19 @@ class PhaseMachine:
     block on its board), else None. An arm with a :class:`HumanTiming` waits a sampled reaction
     delay before each reach and moves each motion at a sampled speed factor, drawn from
     ``rng`` (the engine's own stream; nothing is drawn for a deterministic timing).
+
+    ``same_answers``: the planner answers a query the same way every time (deterministic, as
+    ``exact``); a blocked query retried with nothing changed then fails again without being
+    asked (:meth:`retry`).
     """
 
-    def __init__(self, motion: MotionPlanner, config: SimConfig, rng=None) -> None:
+    def __init__(
+        self, motion: MotionPlanner, config: SimConfig, rng=None, same_answers: bool = False
+    ) -> None:
         self.motion = motion
         self.config = config
         self.rng = rng
+        self.same_answers = same_answers
 
     def begin(self, ag: ArmMotion, other: Body, action: Action, now: float) -> None:
         """Start a turn's action: react (a variable human), reach, or retract when idle."""
@@ -269,7 +280,7 @@ class PhaseMachine:
             return None
         if ag.traj is None:
             if now >= ag.retry_at:
-                self.motion.plan_phase(ag, other, now)
+                self.retry(ag, other, now)
             return None
         ag.clock += dt
         ag.q = ag.traj.at(ag.clock)
@@ -277,6 +288,61 @@ class PhaseMachine:
             ag.q = ag.traj.at(ag.traj.duration)
             return self._phase_done(ag, other, now)
         return None
+
+    def retry(self, ag: ArmMotion, other: Body, now: float) -> bool:
+        """Plan ``ag``'s blocked phase again (:meth:`MotionPlanner.plan_phase`: True if
+        planned). With ``same_answers``, the query it failed last, asked again with both arms
+        standing as they stood (the same configuration objects: not moved since), in the same
+        phase of the same action, fails at once, counted and rescheduled as the planner's
+        failure."""
+        if self.retry_fails(ag, other):
+            self.motion.replans += 1
+            ag.traj = None
+            ag.retry_at = now + self.config.replan_wait_s
+            return False
+        planned = self.motion.plan_phase(ag, other, now)
+        known = self.same_answers and isinstance(other, ArmMotion)
+        ag.failed_query = None if planned or not known else self._query(ag, other)
+        return planned
+
+    def retry_fails(self, ag: ArmMotion, other: Body) -> bool:
+        """Would :meth:`retry` fail at once, without asking the planner (the same query
+        failed last, with both arms standing as they stood)?"""
+        last = ag.failed_query
+        if last is None or ag.traj is not None or not isinstance(other, ArmMotion):
+            return False
+        phase, action, q, other_arm, other_q = last  # the objects of ``_query``
+        return (
+            ag.phase is phase
+            and ag.action is action
+            and ag.q is q
+            and other.arm is other_arm
+            and other.q is other_q
+        )
+
+    @staticmethod
+    def _query(ag: ArmMotion, other: ArmMotion) -> tuple:
+        """What a blocked phase's query is made of, as objects (compared by identity)."""
+        return (ag.phase, ag.action, ag.q, other.arm, other.q)
+
+    def then_dwell_s(self, ag: ArmMotion) -> float | None:
+        """[s] the dwell of the phase ``ag``'s path runs into at its end when that end neither
+        plans nor releases (reach -> grasp, carry -> release), else None."""
+        if ag.phase is Phase.REACH:
+            return self.config.grasp_dwell_s
+        if ag.phase is Phase.CARRY:
+            return self.config.release_dwell_s
+        return None
+
+    def coasted_into_dwell(
+        self, ag: ArmMotion, other: Body, now: float, clock_s: float, q: tuple[float, float]
+    ) -> None:
+        """The world jumped over ``ag``'s path's end (:meth:`then_dwell_s`): the phase done as
+        :meth:`advance` does it (nothing planned), then the dwell's clock [s] after the jump,
+        with ``ag`` at its path's last point ``q`` [rad]."""
+        self._phase_done(ag, other, now)
+        ag.clock = clock_s
+        ag.q = q
 
     def dwell_s(self, ag: ArmMotion) -> float:
         """[s] how long ``ag``'s current (dwelling) phase stands still."""

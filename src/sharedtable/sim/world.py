@@ -31,6 +31,8 @@ and executes only the others one by one. With ``log_steps`` (one log entry per s
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +42,7 @@ from sharedtable.actions import Action
 from sharedtable.board import BoardState, Location, Owner
 from sharedtable.conflicts import ConflictModel
 from sharedtable.errors import SharedTableError
+from sharedtable.geometry import TableGeometry
 from sharedtable.kernel.engine import EngineRun
 from sharedtable.kernel.episode import Episode
 from sharedtable.kernel.turn import TurnOutcome, resolve_turn, surviving
@@ -118,8 +121,7 @@ class World:
         self.seed = seed
         self.model = model or ConflictModel.for_layout(layout)
         self.geometry = layout.geometry
-        # [rad] each arm's rest configuration (pure geometry, computed once)
-        self.rest = {o: tuple(map(float, self.geometry.rest_configuration(o))) for o in Owner}
+        self.rest = dict(_rest_poses(self.geometry))  # [rad] each arm's rest configuration
         self.log_steps = log_steps
         self.fast_forward = fast_forward
         if kernels.requested():  # SHAREDTABLE_JIT=1 (the experiment runner decides itself)
@@ -158,7 +160,8 @@ class World:
         context = SafetyContext(c.stop_distance_m, c.resume_distance_m, c.control_step_s)
         self.monitor = make_safety_model(self.safety, context, self.safety_options)
         self.motion = MotionPlanner(g, c, self.planner, rng, self.monitor.release_clearance_m)
-        self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]))
+        same_answers = self.planner_name == "exact"  # the deterministic planner
+        self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]), same_answers)
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()
         self._last_clearance: tuple[float, tuple, tuple] | None = None
@@ -192,7 +195,8 @@ class World:
         """Execute one turn of a joint action (see the module docstring)."""
         self.begin_turn(robot, human)
         leap = self.fast_forward and not self.log_steps and self.robot_body is None
-        while not self.turn_over:
+        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
+        while not ((rob.released and hum.released) or self.failed):  # not turn_over
             if leap:
                 self._leap()
             self.control_step()
@@ -250,32 +254,40 @@ class World:
                 counts stops and contacts on the true clearance.
         """
         c, turn = self.config, self._turn
-        if self.time_s >= c.max_episode_s:
+        now = self.time_s
+        if now >= c.max_episode_s:
             self.failed = True
             self._last_clearance = None
             return float("nan")
         rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
         dt = c.control_step_s
         hum_before = hum.q
-        body = self.robot_seen
-        self._release(hum, self.human_motion.step(hum, body, dt, self.time_s))
+        body = rob if self.robot_body is None else self.robot_body  # robot_seen
+        block = self.human_motion.step(hum, body, dt, now)
+        if block is not None:
+            self._release(hum, block)
         cl = body.clearance_to(hum.arm, hum.q)
         self._last_clearance = (cl, rob.q, hum.q)  # for the next leap's first bound
-        if self.monitor.needs_speeds:
+        monitor = self.monitor
+        if monitor.needs_speeds:
             speeds = separation_speeds(body, rob, hum, hum_before, cl, dt)
-            own = self.monitor.command(cl, speeds)
+            own = monitor.command(cl, speeds)
         else:
-            own = self.monitor.command(cl)
+            own = monitor.command(cl)
         scale = own if scale is None else scale
         if scale > 0.0:
             step = dt if scale >= 1.0 else scale * dt
-            self._release(rob, self.phases.advance(rob, hum, step, self.time_s))
-        self.time_s += dt
-        for ag, act in ((rob, turn.robot), (hum, turn.human)):
-            if ag.released and not act.is_idle and turn.release_t[ag.owner] is None:
-                turn.release_t[ag.owner] = self.time_s
+            block = self.phases.advance(rob, hum, step, now)
+            if block is not None:
+                self._release(rob, block)
+        self.time_s = now + dt
+        release_t = turn.release_t
+        if rob.released and release_t[Owner.ROBOT] is None and not turn.robot.is_idle:
+            release_t[Owner.ROBOT] = self.time_s
+        if hum.released and release_t[Owner.HUMAN] is None and not turn.human.is_idle:
+            release_t[Owner.HUMAN] = self.time_s
         if self.log_steps:
-            self.log.record(self.turns, self.time_s, rob, hum, cl, self.monitor, self.state, scale)
+            self.log.record(self.turns, self.time_s, rob, hum, cl, monitor, self.state, scale)
         return cl
 
     def end_turn(self) -> TurnOutcome:
@@ -308,36 +320,63 @@ class World:
         """Execute at once the coming control steps in which nothing can happen (none if the
         next one may be an event): what :meth:`control_step` would do to each of them, with
         the world's own safety model deciding (none when the model has no quiet band)."""
-        band = self.monitor.quiet_band()
-        hum_coast = self.human_motion.coast(self.agents[Owner.HUMAN])
-        if band is None or hum_coast is None:
+        monitor = self.monitor
+        band = monitor.quiet_band()
+        if band is None:
             return
-        rob, hum = self.agents[Owner.ROBOT], self.agents[Owner.HUMAN]
-        rob_coast = STILL if self.monitor.stopped else self.phases.coast(rob)
+        hum = self.agents[Owner.HUMAN]
+        hum_coast = self.human_motion.coast(hum)
+        if hum_coast is None:
+            return
+        rob = self.agents[Owner.ROBOT]
+        rob_coast = STILL if monitor.stopped else self.phases.coast(rob)
         c = self.config
+        # A blocked robot's retries that would fail at once (the same query, with the human
+        # standing still through the leap: no path to follow) are ordinary steps; so is the
+        # end of the robot's path where it runs into a dwell.
+        wait, then = 0.0, None
+        if rob_coast.traj is not None:
+            then = self.phases.then_dwell_s(rob)
+        elif rob_coast.until_time_s < math.inf and hum_coast.traj is None:
+            wait = c.replan_wait_s if self.phases.retry_fails(rob, hum) else 0.0
         leap = ordinary_steps(
             rob,
             rob_coast,
             hum,
             hum_coast,
             band,
-            self.monitor.quiet_floor_m,
+            monitor.quiet_floor_m,
             self.time_s,
             c.control_step_s,
             c.max_episode_s,
             self._last_clearance,
+            wait,
+            then,
         )
         if leap is None:
             return
+        if leap.robot_retries:  # as PhaseMachine.retry counts and reschedules them
+            self.motion.replans += leap.robot_retries
+            rob.retry_at = leap.robot_retry_at_s
         self.time_s = leap.time_s
-        self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
+        if leap.robot_path_ended:
+            self.phases.coasted_into_dwell(rob, hum, leap.time_s, leap.robot_clock_s, leap.robot_q)
+        else:
+            self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
         self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
-        self.monitor.update_quiet(leap.min_clearance_m)
+        monitor.update_quiet(leap.min_clearance_m)
 
     def _release(self, ag: ArmMotion, block: str | None) -> None:
         """Put down the block an arm released in this step (the board changes at release)."""
         if block is not None:
             self.state = self.state.moved(block, ag.action.target)
+
+
+@functools.lru_cache(maxsize=64)
+def _rest_poses(geometry: TableGeometry) -> dict[Owner, tuple[float, float]]:
+    """[rad] each arm's rest configuration: pure geometry (an inverse kinematics per arm),
+    computed once per table (a world is built for every episode)."""
+    return {o: tuple(map(float, geometry.rest_configuration(o))) for o in Owner}
 
 
 def simulate_episode(
