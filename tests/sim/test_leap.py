@@ -360,3 +360,20 @@ def test_quiet_band_changes_nothing_but_the_minimum(history, c):
     if lo < c < hi:
         mon.update(c)
         assert (mon.state, mon.stops, mon.collisions, mon.quiet_band()) == before
+
+
+def test_only_a_deterministic_planner_lets_a_failed_query_be_skipped(layouts):
+    """An unchanged failed query fails at once only with a planner that says it is
+    deterministic (``exact``); OMPL's seeded planners, and a plug-in that does not say, are
+    asked again."""
+    from sharedtable.sim.world import World
+
+    class Quiet:  # a plug-in planner without the attribute
+        name = "quiet"
+
+    assert World(layouts["hard"]).phases.same_answers is True
+    assert World(layouts["hard"], planner="ompl-rrtconnect").phases.same_answers is False
+    world = World(layouts["hard"])
+    world.planner = Quiet()
+    world.reset()
+    assert world.phases.same_answers is False

@@ -160,7 +160,8 @@ class World:
         context = SafetyContext(c.stop_distance_m, c.resume_distance_m, c.control_step_s)
         self.monitor = make_safety_model(self.safety, context, self.safety_options)
         self.motion = MotionPlanner(g, c, self.planner, rng, self.monitor.release_clearance_m)
-        same_answers = self.planner_name == "exact"  # the deterministic planner
+        # a plug-in planner that does not say is not taken as deterministic
+        same_answers = getattr(self.planner, "deterministic", False)
         self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]), same_answers)
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()

@@ -48,7 +48,13 @@ class PlanResult:
 
 
 class Planner(Protocol):
+    """A joint-space planner. ``deterministic``: it answers the same query the same way every
+    time (no ``rng`` drawn), so the simulator may skip a failed query asked again unchanged
+    (:meth:`~sharedtable.sim.motion.PhaseMachine.retry`); a plug-in without the attribute is
+    taken as not deterministic."""
+
     name: str
+    deterministic: bool
 
     def plan(
         self,

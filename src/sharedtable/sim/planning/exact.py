@@ -108,6 +108,7 @@ class ExactGridPlanner:
     """
 
     name = "exact"
+    deterministic = True  # no rng drawn: a query is answered the same way every time
 
     # Corner-cutting fractions, largest first, and the finer resolution of its checks.
     CUTS = (0.5, 0.35, 0.25, 0.18, 0.125, 0.09, 0.0625, 0.03)

@@ -50,6 +50,7 @@ class OmplPlanner:
     ) -> None:
         self.algorithm = algorithm
         self.name = "ompl-" + algorithm
+        self.deterministic = False  # seeded from the run's stream: a retry may find a path
         self.budget_s = budget_s
         self.step = step
         self.max_checks = int(budget_s * CHECKS_PER_S)
