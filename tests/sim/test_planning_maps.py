@@ -536,8 +536,9 @@ def test_cached_plans_equal_fresh_plans(arms):
         again = planner.plan(start, goal, ArmObstacleChecker(robot, human, qh.copy(), 0.02))
         assert fresh.status == again.status
         assert (fresh.path is None and again.path is None) or np.array_equal(fresh.path, again.path)
-        if again.path is not None:
-            again.path[:] = 0.0  # a caller may write to its path: the cache is not affected
+        if again.path is not None:  # the cached path itself, read-only: no caller changes it
+            with pytest.raises(ValueError, match="read-only"):
+                again.path[:] = 0.0
             assert np.array_equal(planner.plan(start, goal, chk).path, fresh.path)
     assert cache_stats()["plan results"][0] >= 1
 

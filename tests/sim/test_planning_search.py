@@ -391,3 +391,44 @@ def test_compiled_clearance_of_one_configuration_is_numpys(compiled, arms):
                 compiled._LOADED["compiled"] = True
             assert relaxed.margin == fresh.margin
     assert sum(c < 0.05 for c in seen) > 20 and sum(c > 0.05 for c in seen) > 20  # both kinds
+
+
+def test_compiled_straight_query_gives_the_checkers_answers(compiled, arms):
+    """A query's goal test and straight segment in one kernel: the answers of the checker's
+    own ``valid`` and ``segment_valid`` (interpreted), and the same ``_plan`` results, on
+    seeded queries of both arms (relaxed for their starts) that end each of the three ways."""
+    from sharedtable.sim.planning import exact
+
+    g, robot, human = arms
+    rng = np.random.default_rng(38)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(400):
+        if k % 2:
+            chk = AllOf([ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02), rest])
+        else:
+            chk = ArmObstacleChecker(human, robot, _random_q(robot, rng), 0.0)
+        start = _random_q(chk.arm, rng)
+        goal = start + rng.normal(size=2) * 0.2 if k % 3 else _random_q(chk.arm, rng)
+        cases.append((start, goal, chk.relaxed_for(start)))
+    compiled._LOADED["compiled"] = False
+    try:
+        expected = [
+            0 if not c.valid(*b) else 1 if c.segment_valid(a, b, planner.step) else 2
+            for a, b, c in cases
+        ]
+        quick = [(a, b, c) for (a, b, c), e in zip(cases, expected, strict=True) if e < 2]
+        plans = [planner._plan(a, b, c) for a, b, c in quick]
+    finally:
+        compiled._LOADED["compiled"] = True
+    ends = [(c.arm.kernel_args, c.kernel_limits, c.kernel_obstacles) for _, _, c in cases]
+    pairs = [(*map(float, a), *map(float, b)) for a, b, _ in cases]
+    got = [exact.straight_query(*e, *p, planner.step) for e, p in zip(ends, pairs, strict=True)]
+    assert got == expected
+    shares = [np.mean(np.array(expected) == s) for s in (0, 1, 2)]
+    assert min(shares) > 0.03  # each outcome among the cases
+    for (a, b, c), want in zip(quick, plans, strict=True):
+        res = planner._plan(a, b, c)
+        assert res.status == want.status
+        assert (res.path is None and want.path is None) or res.path.tobytes() == want.path.tobytes()

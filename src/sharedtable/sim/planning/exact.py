@@ -23,6 +23,7 @@ whole results are cached too: the robot re-plans the same blocked query every
 from __future__ import annotations
 
 import functools
+import math
 import time
 
 import numpy as np
@@ -89,6 +90,26 @@ def _arm_grid(arm: ArmGeometry, n: int) -> tuple[ConfigGrid, np.ndarray]:
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
 
+_GOAL_BLOCKED, _STRAIGHT, _NOT_STRAIGHT = 0, 1, 2  # what :func:`straight_query` finds
+
+
+def straight_query(arm, limits, obstacles, s0, s1, g0, g1, step) -> int:
+    """The first two steps of a query in one call (a kernel): :data:`_GOAL_BLOCKED` if the
+    goal ``(g0, g1)`` [rad] is not valid, else :data:`_STRAIGHT` if the segment from the
+    start ``(s0, s1)`` is, else :data:`_NOT_STRAIGHT`. The checks are the checker's own,
+    ``valid`` (the least slack of :func:`sharedtable.kernels.obstacles_slack`, >= 0) and
+    ``segment_valid`` (:func:`sharedtable.kernels.segment_valid`, every ``step`` [rad] at
+    most), on the checker's kernel arguments (``arm``, ``limits``, ``obstacles``): the same
+    floats and answers (tested)."""
+    if not kernels.obstacles_slack(arm, limits, obstacles, g0, g1) >= 0.0:
+        return _GOAL_BLOCKED
+    if kernels.segment_valid(arm, limits, obstacles, s0, s1, g0, g1, step, math.nan):
+        return _STRAIGHT
+    return _NOT_STRAIGHT
+
+
+kernels.register(globals(), ("straight_query",))
+
 # A segment is valid without stepping when its slack bound exceeds this [m] (round-off in the
 # slacks, about 1e-15 m, aside) and its ends lie this far [rad] inside the joint limits (so
 # no rounded sample falls outside).
@@ -134,15 +155,29 @@ class ExactGridPlanner:
         goal = np.asarray(goal, dtype=float)
         params = (self.grid, self.step, self.relax_passes, self.refine_rounds)
         key = (params, start.tobytes(), goal.tobytes(), checker.key)
-        res = _RESULTS.get(key, lambda: self._plan(start, goal, checker))
-        path = res.path.copy() if res.path is not None else None
-        return PlanResult(path, res.status, time.perf_counter() - t0)
+        res = _RESULTS.get(key, lambda: self._plan_readonly(start, goal, checker))
+        return PlanResult(res.path, res.status, time.perf_counter() - t0)
+
+    def _plan_readonly(self, start, goal, checker) -> PlanResult:
+        """:meth:`_plan`'s answer with its path made read-only: the cached path itself is
+        handed out on every hit (nothing copies it), so no caller can change it."""
+        res = self._plan(start, goal, checker)
+        if res.path is not None:
+            res.path.flags.writeable = False
+        return res
 
     def _plan(self, start, goal, checker) -> PlanResult:
         (s0, s1), (g0, g1) = start.tolist(), goal.tolist()  # plain floats: scalar calls
-        if not checker.valid(g0, g1):
+        if kernels.compiled():  # the goal's validity and the straight segment in one kernel
+            ends = (checker.arm.kernel_args, checker.kernel_limits, checker.kernel_obstacles)
+            status = straight_query(*ends, s0, s1, g0, g1, self.step)
+            if status == _GOAL_BLOCKED:
+                return PlanResult(None, "goal-blocked")
+            if status == _STRAIGHT:
+                return PlanResult(np.array([start, goal]), "straight")
+        elif not checker.valid(g0, g1):
             return PlanResult(None, "goal-blocked")
-        if checker.segment_valid((s0, s1), (g0, g1), self.step):
+        elif checker.segment_valid((s0, s1), (g0, g1), self.step):
             return PlanResult(np.array([start, goal]), "straight")
         path = self._grid_path(start, goal, checker)
         if path is None:
