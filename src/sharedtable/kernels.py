@@ -246,7 +246,8 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     """The run-ahead loop of :func:`sharedtable.sim.leap.ordinary_steps` (see there): how many
     control steps from world time ``t`` [s] are ordinary, and the state after them.
 
-    Per arm: its five floats, its path ``(ts, xs, ys)`` (:func:`path_at`; used when ``on``),
+    Per arm: its five floats, its path ``(ts, xs, ys)`` (:func:`path_at`; used when ``on``; the
+    rows of a (3, k) array compiled, :meth:`~sharedtable.sim.trajectory.Trajectory.kernel_path`),
     its phase clock [s], clock step [s] (0: still) and phase end [s] (minus the phase
     machine's tolerance), and its configuration [rad] as the next step's clearance sees it.
     ``radii``: the two capsule radii [m]; ``band``: the quiet interval (low, high) [m];

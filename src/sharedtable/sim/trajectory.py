@@ -62,15 +62,17 @@ class Trajectory:
         p0, p1 = ps[k - 1], ps[k]
         return (p0[0] + a * (p1[0] - p0[0]), p0[1] + a * (p1[1] - p0[1]))
 
-    def kernel_path(self) -> tuple:
+    def kernel_path(self) -> np.ndarray | tuple:
         """The path as :func:`sharedtable.kernels.path_at` takes it: waypoint times [s] and
-        the two joints' waypoints [rad], as numpy arrays when the kernels are compiled, else
-        as lists of floats (which index fast interpreted)."""
+        the two joints' waypoints [rad], one row each: a (3, k) array when the kernels are
+        compiled (one argument to pass a kernel: less dispatch than three), else a tuple of
+        lists of floats (which index fast interpreted)."""
         compiled = kernels.compiled()
         if self._kernel_path is None or self._kernel_path[0] is not compiled:
-            if compiled:  # the waypoints' own floats, one joint per row
-                joints = np.ascontiguousarray(self.path.T)
-                path = (np.array(self._t), joints[0], joints[1])
+            if compiled:  # the times and the waypoints' own floats
+                path = np.empty((3, len(self._t)))
+                path[0] = self._t
+                path[1:] = self.path.T
             else:
                 path = (self._t, [p[0] for p in self._p], [p[1] for p in self._p])
             self._kernel_path = (compiled, path)
