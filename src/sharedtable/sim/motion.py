@@ -180,7 +180,7 @@ class MotionPlanner:
         checker = other.checker_for(ag.arm, margin)
         if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
             checker = all_of([checker, self.keep_out(ag, other)])
-        return checker.relaxed_for(np.array(ag.q))
+        return checker.relaxed_for(ag.q)
 
     def keep_out(self, ag: ArmMotion, other: ArmMotion) -> ArmObstacleChecker:
         """``ag`` clear of ``other`` at rest by the release clearance (+5 mm); built once per
@@ -206,8 +206,9 @@ class MotionPlanner:
         """The first goal's successful plan, or the last failure (None without goals)."""
         t0 = time.perf_counter()
         res = None
+        start = np.array(start)  # one array for every goal (the planners do not change it)
         for goal in goals:
-            res = self.planner.plan(np.array(start), goal, checker, self.rng)
+            res = self.planner.plan(start, goal, checker, self.rng)
             if res.ok:
                 break
         self.planning_time_s += time.perf_counter() - t0
