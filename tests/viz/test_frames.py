@@ -237,7 +237,7 @@ def test_digits_are_tabular_so_a_caption_is_measured_by_its_pattern(fig2_episode
     """The caption boxes' widths come from the string with its digits as 0 (cached): exact
     only while every digit has one advance width in the caption's font."""
     from sharedtable.viz.animation import frame_captions
-    from sharedtable.viz.frames import _font
+    from sharedtable.viz.text import font as _font
 
     _, world = fig2_episode
     for bold in (False, True):

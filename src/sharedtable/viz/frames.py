@@ -14,8 +14,9 @@ picture's edge. The size is a multiple of 16 pixels (video codecs want that).
 * per frame: a copy of the board layer, the cell of a held block restored from the grid layer,
   then the moving parts composited onto it with OpenCV's anti-aliased rasteriser
   (:mod:`sharedtable.viz.raster`): the safety zone (blended on its bounding box only), the
-  arms, the held blocks and the caption's boxes; the caption's text with Pillow (each string
-  rasterised once). That takes less time than matplotlib's Agg renderer for the same shapes
+  arms, the held blocks and the caption's boxes; the caption's text with Pillow
+  (:mod:`sharedtable.viz.text`: each string rasterised once, a clock composed from cached
+  glyphs). That takes less time than matplotlib's Agg renderer for the same shapes
   (the translucent zone above all; issue 28, docs/viz.md), in the same colours at the same
   pixels (a test compares the two).
 
@@ -28,7 +29,6 @@ module's functions only.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -40,6 +40,7 @@ from sharedtable.board import Block, BoardState, Owner
 from sharedtable.errors import SharedTableError
 from sharedtable.viz import palette
 from sharedtable.viz.raster import DPI  # [px / in] of the Agg canvas (font sizes in points)
+from sharedtable.viz.text import blend_text, paste_text, text_width
 
 if TYPE_CHECKING:  # pragma: no cover
     from PIL import Image
@@ -113,87 +114,9 @@ def frame_view(layout: Layout, width_px: int = 480) -> FrameView:
     return FrameView(x0, x1, y0 - extra, y1 + extra, width, height)
 
 
-@lru_cache(maxsize=8)
-def _font(bold: bool, size_px: int) -> Any:
-    """A DejaVu Sans font (matplotlib's) of ``size_px`` pixels for Pillow."""
-    from matplotlib import font_manager
-    from PIL import ImageFont
-
-    prop = font_manager.FontProperties(family="DejaVu Sans", weight="bold" if bold else "normal")
-    return ImageFont.truetype(font_manager.findfont(prop), size_px)
-
-
-@lru_cache(maxsize=1024)
-def _text_mask(text: str, bold: bool, size_px: int, anchor: str) -> tuple[Any, tuple[int, int]]:
-    """The coverage mask ("L" image) of ``text`` and its offset [px] from the anchor point.
-
-    Captions repeat from frame to frame (phases, counters), so each string is rasterised once.
-    """
-    from PIL import Image, ImageDraw
-
-    font = _font(bold, size_px)
-    left, top, right, bottom = font.getbbox(text, anchor=anchor)
-    mask = Image.new("L", (max(1, right - left), max(1, bottom - top)))
-    ImageDraw.Draw(mask).text((-left, -top), text, font=font, fill=255, anchor=anchor)
-    return mask, (left, top)
-
-
-def paste_text(
-    im: Image.Image,
-    xy: tuple[float, float],
-    text: str,
-    color: str,
-    size_px: int,
-    bold: bool = False,
-    anchor: str = "la",
-) -> None:
-    """Draw ``text`` on ``im`` at ``xy`` [image px] (Pillow anchor, e.g. ``"la"``, ``"mm"``)."""
-    mask, (dx, dy) = _text_mask(text, bold, size_px, anchor)
-    im.paste(palette.rgb(color), (round(xy[0]) + dx, round(xy[1]) + dy), mask)
-
-
 def _snap(v: float) -> int:
     """``v`` [px] rounded half up, as matplotlib's Agg renderer snaps a vertex."""
     return math.floor(v + 0.5)
-
-
-def blend_text(
-    buf: np.ndarray,
-    xy: tuple[float, float],
-    text: str,
-    color: str,
-    size_px: int,
-    bold: bool = False,
-    anchor: str = "la",
-) -> None:
-    """:func:`paste_text` onto an (H, W, 3 or 4) uint8 raster ``buf``, in place (cut at its
-    edges)."""
-    mask, (dx, dy) = _text_mask(text, bold, size_px, anchor)
-    x0, y0 = round(xy[0]) + dx, round(xy[1]) + dy
-    cover = np.asarray(mask, dtype=np.float32) / 255.0
-    h, w = buf.shape[:2]
-    ys = slice(max(0, -y0), min(cover.shape[0], h - y0))
-    xs = slice(max(0, -x0), min(cover.shape[1], w - x0))
-    if ys.start >= ys.stop or xs.start >= xs.stop:
-        return
-    cover = cover[ys, xs, None]
-    region = buf[y0 + ys.start : y0 + ys.stop, x0 + xs.start : x0 + xs.stop, :3]
-    ink = np.asarray(palette.rgb(color), dtype=np.float32)
-    region[...] = (region + (ink - region) * cover + 0.5).astype(np.uint8)
-
-
-def _text_width(text: str, bold: bool, size_px: int) -> int:
-    """[px] advance width of ``text``. DejaVu Sans's digits all have one width (tabular), so
-    a clock or a counter is measured once per pattern of digits."""
-    return _pattern_width(_DIGITS.sub("0", text), bold, size_px)
-
-
-_DIGITS = re.compile(r"[0-9]")
-
-
-@lru_cache(maxsize=1024)
-def _pattern_width(text: str, bold: bool, size_px: int) -> int:
-    return math.ceil(_font(bold, size_px).getlength(text))
 
 
 @dataclass(frozen=True)
@@ -485,7 +408,7 @@ def caption_boxes(caption: Caption, size: tuple[int, int], text_px: int) -> list
             strong = (k == 0 and i == 0) or text.isupper()
             color = palette.ZONE_STOPPED if text.isupper() else palette.TEXT
             styled.append((text, strong, color))
-        tw = max(_text_width(t, b, text_px) for t, b, _ in styled)
+        tw = max(text_width(t, b, text_px) for t, b, _ in styled)
         bw, bh = tw + 2 * pad, lh * len(lines) + 2 * pad - 3
         x0 = w - bw - pad if right else pad
         y0 = h - bh - pad if bottom else pad
@@ -531,6 +454,7 @@ __all__ = [
     "cached_renderer",
     "caption_boxes",
     "frame_view",
+    "paste_text",
     "shade_caption",
     "write_caption",
 ]
