@@ -8,6 +8,7 @@ from viz_helpers import gif_durations, gif_frames, rgb
 from sharedtable.errors import SharedTableError
 from sharedtable.outputs import output_file
 from sharedtable.viz import animation, encode
+from sharedtable.viz.frames import Caption
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +40,22 @@ def test_gif_round_trip_shows_every_frame_exactly(fig2_frames, tmp_path):
     assert len(decoded) == len(distinct) == w.frames_written
     for got, want in zip(decoded, distinct, strict=True):
         assert np.array_equal(got, want)
+
+
+def test_the_palette_keeps_the_frames_colours(fig2_frames):
+    """The 64 colours, chosen from 8 frames, show every frame of the episode close to its
+    true colours: Pillow's octree gives a mean error of about 1.4 levels (of 255, the worst
+    channel) with 0.2 % of the pixels off by more than 24 on easy and hard (median cut, used
+    before: 1.8-4.0 levels and 0.7-0.8 %, a block under the zone visibly off in hue)."""
+    picks = animation.palette_samples([Caption()] * len(fig2_frames))
+    pal = encode.gif_palette([fig2_frames[k] for k in picks])
+    errors = []
+    for f in fig2_frames[::3]:
+        shown = rgb(f.quantize(palette=pal, dither=Image.Dither.NONE)).astype(int)
+        errors.append(np.abs(shown - np.asarray(f, dtype=int)).max(axis=2))
+    err = np.stack(errors)
+    assert err.mean() < 2.0
+    assert (err > 24).mean() < 0.004
 
 
 def test_identical_frames_lengthen_the_previous_delay(fig2_frames, tmp_path):

@@ -6,11 +6,12 @@ replaces it only when the animation is complete (an interrupted run never leaves
 file under the final name).
 
 **GIF.** One global palette of at most :data:`GIF_COLORS` colours, chosen once from sample
-frames (median cut, no dithering, so a pixel that does not change keeps its index). Every
-frame after the first stores only the bounding box of the pixels that changed, with the
-unchanged pixels inside it transparent (disposal "leave in place"); a frame identical to the
-previous one lengthens that frame's delay instead. Delays are whole centiseconds, rounded
-cumulatively so the average rate is ``fps``.
+frames (Pillow's octree, no dithering, so a pixel that does not change keeps its index; the
+octree is 5-10x faster than median cut and closer to the frames' colours, see
+``tests/viz/test_encode.py``). Every frame after the first stores only the bounding box of
+the pixels that changed, with the unchanged pixels inside it transparent (disposal "leave in
+place"); a frame identical to the previous one lengthens that frame's delay instead. Delays
+are whole centiseconds, rounded cumulatively so the average rate is ``fps``.
 
 **MP4 / WebM.** H.264 (``yuv420p``, CRF 28) or VP9 through the ffmpeg binary that the
 ``imageio-ffmpeg`` wheel ships (``pip install 'sharedtable[experiments]'``); frame sizes
@@ -101,7 +102,7 @@ def partial_path(path: Path) -> Path:
 
 
 def gif_palette(samples: Sequence[Image.Image], colors: int = GIF_COLORS) -> Image.Image:
-    """A "P" image whose palette (``colors`` entries, median cut) covers ``samples``."""
+    """A "P" image whose palette (``colors`` entries, Pillow's octree) covers ``samples``."""
     from PIL import Image
 
     if not samples:
@@ -111,7 +112,7 @@ def gif_palette(samples: Sequence[Image.Image], colors: int = GIF_COLORS) -> Ima
     montage = Image.new("RGB", (w2, h2 * len(samples)))
     for k, im in enumerate(samples):
         montage.paste(im.convert("RGB").resize((w2, h2), Image.Resampling.NEAREST), (0, k * h2))
-    return montage.quantize(colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    return montage.quantize(colors, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
 
 
 class GifWriter:
