@@ -31,6 +31,7 @@ def test_composed_captions_equal_pillows_rendering(bold, size_px):
         want = text.rendered_mask(line, bold, size_px, "la")
         assert _ink(got) == _ink(want), line
         assert (got is not want) or line in OTHERS, line
+        assert text.text_mask(line, bold, size_px) is got  # cached
 
 
 def test_digits_neither_kern_nor_change_width():

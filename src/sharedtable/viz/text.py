@@ -1,7 +1,7 @@
 """Text on the frames: DejaVu Sans (matplotlib's copy) rasterised by Pillow, each string once.
 
 A string's coverage mask is cached (:func:`text_mask`), so a caption line that repeats from
-frame to frame (a phase, a counter) is rasterised once. A clock or a clearance is new in
+frame to frame (a phase, a counter) is drawn once. A clock or a clearance is new in
 almost every frame, and laying a string out and rasterising it costs about 0.15-0.3 ms (the
 raqm layout and FreeType), so a left-aligned string is *composed* from its characters'
 cached glyphs instead (:func:`composed_mask`): each glyph at its pen position, rounded to
@@ -116,10 +116,11 @@ def composes(pattern_text: str, bold: bool, size_px: int) -> bool:
     return bool((canvas[0] == canvas[1]).all())
 
 
+@lru_cache(maxsize=1024)
 def text_mask(text: str, bold: bool, size_px: int, anchor: str = "la") -> tuple[Any, tuple]:
     """The coverage mask ("L" image) of ``text`` and its offset [px] from the anchor point:
     composed from glyphs where that is exact for the string's pattern, else rendered whole
-    (both cached as the module docstring says)."""
+    (cached: a phase with a block's id repeats from frame to frame)."""
     if anchor == "la" and _DIGITS.search(text) and composes(pattern(text), bold, size_px):
         return composed_mask(text, bold, size_px)
     return rendered_mask(text, bold, size_px, anchor)
