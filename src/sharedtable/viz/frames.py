@@ -259,16 +259,17 @@ class FrameRenderer:
         snap: bool = False,
     ) -> None:
         """Fill (and/or outline, ``linewidth_pt`` wide, dashed by ``dashes`` [pt]) the union
-        of closed ``polygons`` [m] (:func:`sharedtable.viz.raster.draw_polygons`; ``snap``:
-        their corners on pixel centres)."""
+        of closed ``polygons`` [m], each of the same number of vertices
+        (:func:`sharedtable.viz.raster.draw_polygons`; ``snap``: their corners on pixel
+        centres)."""
         from sharedtable.viz.raster import PX_PER_PT, draw_polygons, fixed_point
 
         v = self.view
         origin, flip = (v.x0, v.y1), (v.scale, -v.scale)  # table [m] to image [px]
-        image = [(p - origin) * flip for p in polygons]
+        image = (np.asarray(polygons) - origin) * flip  # all at once: they have one shape
         draw_polygons(
             self._buf,
-            [fixed_point(p, snap) for p in image],
+            list(fixed_point(image, snap)),
             face,
             alpha,
             edge,
