@@ -185,3 +185,12 @@ def test_unknown_suffix_and_missing_ffmpeg(tmp_path, monkeypatch):
     with pytest.raises(SharedTableError, match="imageio-ffmpeg"):
         encode.check_animation_path(tmp_path / "x.mp4")
     assert encode.check_animation_path(tmp_path / "x.gif").suffix == ".gif"
+
+
+def test_a_palette_of_more_colours_than_a_gif_frame_uses_is_refused(tmp_path):
+    """Index GIF_COLORS is the transparent one: a palette reaching it would show holes."""
+    pal = Image.new("P", (1, 1))
+    pal.putpalette(list(range(256)) * 3)
+    with pytest.raises(SharedTableError, match="at most 64 colours"):
+        encode.GifWriter(tmp_path / "p.gif", 15, (16, 16), pal)
+    assert not list(tmp_path.iterdir())  # nothing opened
