@@ -19,6 +19,14 @@ so imports count as a user sees them. The pairs that the targets compare run alt
 It prints a markdown table of times and ratios and the size of every animation written. Wall
 time is what the targets are about; the CPU time (user + system, the command's processes and
 their workers) is printed beside it because it depends less on what else the machine runs.
+
+``--per-animation`` times instead each animation of the default ``reproduce`` alone: in one
+fresh process per round (``--repeat`` rounds), with matplotlib imported first (as an
+animation worker inherits it), each condition's episode is simulated with its step log as
+the runs keep it, the garbage collector frozen (as a worker freezes what it inherits), and
+each animation drawn from its log as a worker draws it (``pictures.animate_condition``); it
+prints each animation's CPU time [s] (the median over the rounds; the first animation of a
+layout sets up its board) and size.
 """
 
 from __future__ import annotations
@@ -35,6 +43,36 @@ import time
 from pathlib import Path
 
 ENTRY = "from sharedtable.cli import main; main()"
+
+PER_ANIMATION = """
+import gc, json, tempfile, time
+from pathlib import Path
+
+import matplotlib.backends.backend_agg, matplotlib.figure  # a worker inherits them
+
+from sharedtable.experiments.pictures import Animations, animate_condition
+from sharedtable.experiments.spec import load_experiment
+from sharedtable.runs import make_episode
+from sharedtable.sim.steplog import PackedSteps
+
+exp = load_experiment("paper")
+out = Path(tempfile.mkdtemp(prefix="bench_anim_"))
+with Animations(exp, out, jobs=1) as anims:  # one job: nothing drawn in the background
+    jobs = list(anims.todo)
+logs = []  # the step logs the runs keep, made first
+for c, seed, *_ in jobs:
+    engine, _ = make_episode(c.load_layout(), seed=seed, log_steps=True, **c.episode_options())
+    logs.append(PackedSteps.pack(engine.steps))
+del engine
+gc.collect()
+gc.freeze()  # as an animation worker freezes what it inherits
+rows = []
+for (c, seed, path, opts, *_), steps in zip(jobs, logs):
+    t0 = time.process_time()
+    animate_condition(c, seed, path, opts, steps=steps)
+    rows.append([path.name, time.process_time() - t0, path.stat().st_size])
+print(json.dumps(rows))
+"""
 
 
 def _children_cpu_s() -> float:
@@ -76,12 +114,18 @@ def main() -> None:
     ap.add_argument("--layouts", nargs="+", default=["fig2", "hard"], help="render layouts")
     ap.add_argument("--no-reproduce", action="store_true", help="time render/simulate only")
     ap.add_argument("--no-render", action="store_true", help="time the reproduce pair only")
+    ap.add_argument(
+        "--per-animation", action="store_true", help="time reproduce's animations one by one"
+    )
     args = ap.parse_args()
 
     import sharedtable
 
     print(f"package: {Path(sharedtable.__file__).parent} ({sharedtable.__version__})")
     print(f"machine: {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}; jobs {args.jobs}")
+    if args.per_animation:
+        per_animation(args.repeat)
+        return
     tmp = Path(tempfile.mkdtemp(prefix="bench_render_"))
     results: dict[str, list[float]] = {}
     cpu: dict[str, list[float]] = {}
@@ -145,6 +189,29 @@ def main() -> None:
         print("| --- | ---: |")
         for name, size in sorted(sizes.items()):
             print(f"| {name} | {size / 1024:.0f} |")
+
+
+def per_animation(repeat: int) -> None:
+    """Print each default ``reproduce`` animation's CPU time and size (``--per-animation``)."""
+    import json
+
+    cpu: dict[str, list[float]] = {}
+    sizes: dict[str, int] = {}
+    for rep in range(repeat):
+        proc = subprocess.run(
+            [sys.executable, "-c", PER_ANIMATION], capture_output=True, text=True, check=True
+        )
+        for name, cpu_s, size in json.loads(proc.stdout.strip().splitlines()[-1]):
+            cpu.setdefault(name, []).append(cpu_s)
+            sizes[name] = size
+        print(f"  round {rep + 1}/{repeat} done", file=sys.stderr)
+    print("\n| animation | CPU [s] (median) | all rounds [s] | size [KB] |")
+    print("| --- | ---: | --- | ---: |")
+    for name, xs in cpu.items():
+        runs = ", ".join(f"{x:.3f}" for x in xs)
+        print(f"| {name} | {median(xs):.3f} | {runs} | {sizes[name] / 1024:.0f} |")
+    total = sum(median(xs) for xs in cpu.values())
+    print(f"| all {len(cpu)} | {total:.3f} | | |")
 
 
 if __name__ == "__main__":
