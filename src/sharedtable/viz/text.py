@@ -2,17 +2,17 @@
 
 A string's coverage mask is cached (:func:`text_mask`), so a caption line that repeats from
 frame to frame (a phase, a counter) is drawn once. A clock or a clearance is new in
-almost every frame, and laying a string out and rasterising it costs about 0.15-0.3 ms (the
-raqm layout and FreeType), so a left-aligned string is *composed* from its characters'
-cached glyphs instead (:func:`composed_mask`): each glyph at its pen position, rounded to
-the pixel as Pillow places it, the glyphs' coverages composited one over the other as
-FreeType's are. That gives Pillow's pixels for a string without kerning or ligatures. It is
+almost every frame, and laying a string out and rasterising it costs about 0.1-0.3 ms (the
+raqm layout and FreeType), so a left-aligned string with digits is *composed* from its
+characters' cached glyphs instead (:func:`composed_mask`): each glyph at its pen position,
+rounded to the pixel as Pillow places it, the glyphs' coverages composited one over the
+other as FreeType's are. That gives Pillow's pixels for a string without kerning or ligatures. It is
 done only for a string whose *pattern* (its digits as ``0``) composes to exactly the mask
 Pillow renders for that pattern (checked once per pattern): DejaVu Sans's digits have one
 advance width and no kerning, so every string of such a pattern composes exactly (a test
 checks the captions' formats). Other strings are rendered whole.
 
-Pillow, NumPy and matplotlib's font manager are imported inside the functions.
+Pillow and matplotlib's font manager are imported inside the functions.
 """
 
 from __future__ import annotations
