@@ -247,37 +247,3 @@ def test_every_drawing_option_and_the_code_are_in_the_key(layouts, monkeypatch):
     assert edited_sim != base
     monkeypatch.setattr(cache, "drawing_digest", lambda: "edited")  # the drawing code
     assert key() not in (base, edited_sim)
-
-
-def test_the_caller_takes_back_only_layouts_no_worker_has_begun():
-    """finish() draws here, from the last one back, the animations no worker has started,
-    but leaves a layout a worker has begun to that worker (its board is drawn there)."""
-    from concurrent.futures import Future
-    from types import SimpleNamespace
-
-    def job(layout, robot):
-        return (SimpleNamespace(layout=layout, robot=robot), 0)
-
-    def state(*kinds):
-        futures = []
-        for kind in kinds:
-            f = Future()
-            if kind != "pending":
-                f.set_running_or_notify_cancel()
-            if kind == "done":
-                f.set_result(None)
-            futures.append(f)
-        return futures
-
-    jobs = [job("easy", "to"), job("easy", "s"), job("hard", "to"), job("hard", "s")]
-    # the worker draws easy's second: both of hard's come here, the last first
-    futures = state("done", "running", "pending", "pending")
-    taken = pictures.take_back(list(zip(futures, jobs, strict=True)))
-    assert taken == [jobs[3], jobs[2]] and futures[2].cancelled() and futures[3].cancelled()
-    # the worker has begun hard: its last animation stays with the worker
-    futures = state("done", "done", "running", "pending")
-    assert pictures.take_back(list(zip(futures, jobs, strict=True))) == []
-    assert not futures[3].cancelled()
-    # nothing begun (one worker, still starting): all come here
-    futures = state("pending", "pending", "pending", "pending")
-    assert pictures.take_back(list(zip(futures, jobs, strict=True))) == jobs[::-1]

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -199,15 +199,16 @@ class Animations:
 
     def finish(self, bar, report: PicturesReport) -> None:
         """Draw here the animations no worker has started (all of them with one job), from
-        the last one back, but those of a layout a worker has begun (:func:`take_back`), then
-        wait for the workers' ones; advances ``bar`` and adds what was done to ``report``."""
+        the last one back, then wait for the workers' ones; advances ``bar`` and adds what
+        was done to ``report``."""
         report.cached += self.report.cached
         report.removed += self.report.removed
         kept = f", {len(self.report.cached)} unchanged" if self.report.cached else ""
         task = bar.add_task(f"animations ({len(self.todo)} to draw{kept})", total=len(self.todo))
         here = list(self.todo)
         if self._futures:
-            here = take_back(list(zip(self._futures, self.todo, strict=True)))
+            pairs = list(zip(self._futures, self.todo, strict=True))
+            here = [job for fut, job in reversed(pairs) if fut.cancel()]
         for job in here:
             report.written.append(animate_condition(*job))
             bar.advance(task)
@@ -226,20 +227,6 @@ class Animations:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def take_back(pairs: list[tuple[Future, tuple]]) -> list[tuple]:
-    """The jobs of ``pairs`` (each an animation's future and its :func:`animate_condition`
-    arguments) cancelled here for the caller to draw, from the last one back: those no
-    worker has started, but for a job whose layout a worker has begun or drawn, which stays
-    with the workers: a worker keeps that layout's board drawn (``cached_renderer``), the
-    caller would draw it again (about 0.1 s of CPU) and then wait for the worker anyway."""
-    out = []
-    for fut, job in reversed(pairs):
-        begun = {j[0].layout for f, j in pairs if f.running() or f.done() and not f.cancelled()}
-        if job[0].layout not in begun and fut.cancel():
-            out.append(job)
-    return out
 
 
 def _animation_worker(parent: int) -> None:
