@@ -62,3 +62,25 @@ def test_import_does_not_load_matplotlib():
         "assert not loaded, loaded"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_grid_labels_are_the_board_pictures_texts(layouts):
+    """draw_grid writes grid_labels' texts (the frames draw the same labels with Pillow)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    from matplotlib.text import Text
+
+    from sharedtable.viz.board import draw_grid, grid_labels
+
+    lay = layouts["hard"]
+    ax = Figure().add_subplot()
+    artists = draw_grid(ax, lay.geometry, lay.state, fontsize=8.0)
+    texts = [(a.get_text(), a.get_position()) for a in artists if isinstance(a, Text)]
+    labels = grid_labels(lay.geometry, lay.state, 8.0)
+    assert texts == [(lab.text, lab.xy) for lab in labels]
+    assert {"S1", "A", "G", "15"} <= {lab.text for lab in labels}
+    assert not [
+        a for a in draw_grid(ax, lay.geometry, lay.state, labels=False) if isinstance(a, Text)
+    ]

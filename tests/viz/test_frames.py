@@ -261,3 +261,21 @@ def test_a_kept_renderer_keeps_at_most_its_bound_of_board_layers(fig2_episode, m
     assert list(r._layers) == states[-2:]  # the newest two
     fresh = FrameRenderer(lay, 0.08)
     assert np.array_equal(r.board_layer(states[0]), fresh.board_layer(states[0]))  # redrawn
+
+
+def test_the_board_layer_carries_every_label(fig2_renderer):
+    """The grid's labels are drawn with Pillow into the grid layer, each at its place: the
+    picture is dark where a label's text lies and plain a label's size to its side."""
+    from sharedtable.viz.board import grid_labels
+
+    r = fig2_renderer
+    layer = r.grid_layer[..., :3].astype(int).sum(-1)
+    labels = grid_labels(r.geometry, r.layout.state, r.fontsize)
+    assert len(labels) > 20
+    for lab in labels:
+        x, y = (round(c) for c in r.view.to_image(lab.xy))
+        h = round(lab.size_pt * 100 / 72)
+        x0 = {"left": x, "center": x - h // 2, "right": x - h}[lab.ha]
+        y0 = {"top": y, "center": y - h // 2, "bottom": y - h}[lab.va]
+        ink = layer[max(0, y0) : y0 + h, max(0, x0) : x0 + h]
+        assert ink.min() < 3 * 200, lab  # a text pixel, darker than the table and the tints

@@ -12,6 +12,7 @@ pure function of its arguments (matplotlib is imported inside the functions only
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -78,6 +79,47 @@ def _dashed_square(xy: tuple[float, float], side: float, color: str, **kw: Any) 
     )
 
 
+@dataclass(frozen=True)
+class GridLabel:
+    """A text of the board picture: ``text`` at ``xy`` [m], aligned there as matplotlib's
+    ``ha`` and ``va``, ``size_pt`` [pt] high."""
+
+    xy: tuple[float, float]
+    text: str
+    size_pt: float
+    color: str = palette.LABEL
+    bold: bool = False
+    ha: str = "center"
+    va: str = "center"
+    alpha: float = 1.0
+
+
+def grid_labels(
+    geometry: TableGeometry, state: BoardState, fontsize: float = DEFAULT_FONTSIZE
+) -> list[GridLabel]:
+    """The labels :func:`draw_grid` writes: slot names, the robot destinations' block ids,
+    row letters (10 % larger than ``fontsize`` [pt], bold) and column numbers (10 % smaller,
+    as the rest)."""
+    c = geometry.cell_size
+    small = 0.9 * fontsize
+    out = []
+    for n in range(1, len(geometry.slot_columns) + 1):
+        x, y = geometry.slot_xy(Slot(n))
+        out.append(GridLabel((x, y - 0.55 * c), f"S{n}", small, va="top"))
+    for b in state.blocks:
+        if b.owner is Owner.ROBOT and isinstance(b.destination, Cell):
+            x, y = geometry.cell_xy(b.destination)
+            out.append(GridLabel((x, y), b.id, small, palette.ROBOT_BLOCK, alpha=0.8))
+    for r in range(state.rows):
+        x, y = geometry.cell_xy(Cell(r, 0))
+        out.append(GridLabel((x - 0.55 * c, y), ROW_LETTERS[r], 1.1 * fontsize, bold=True,
+                             ha="right"))  # fmt: skip
+    for k in range(state.cols):
+        x, y = geometry.cell_xy(Cell(state.rows - 1, k))
+        out.append(GridLabel((x, y + 0.55 * c), str(k + 1), small, va="bottom"))
+    return out
+
+
 def draw_grid(
     ax: Axes,
     geometry: TableGeometry,
@@ -113,15 +155,11 @@ def draw_grid(
         cells, facecolors=fills, edgecolors=palette.GRID_LINE, linewidths=0.6, zorder=1
     )
     out: list = [ax.add_collection(grid)]
-    small = 0.9 * fontsize
-    text = {"ha": "center", "color": palette.LABEL, "zorder": 2}
     for n in range(1, len(geometry.slot_columns) + 1):
         x, y = geometry.slot_xy(Slot(n))
         out.append(
             ax.add_patch(_dashed_square((x, y), c, palette.LABEL, facecolor=palette.SLOT_FILL))
         )
-        if labels:
-            out.append(ax.text(x, y - 0.55 * c, f"S{n}", va="top", fontsize=small, **text))
     # Robot destinations: dashed red outline with the id of the block that goes there.
     for b in state.blocks:
         if b.owner is Owner.ROBOT and isinstance(b.destination, Cell):
@@ -131,35 +169,20 @@ def draw_grid(
                     _dashed_square((x, y), BLOCK_FRACTION * c, palette.ROBOT_BLOCK, fill=False)
                 )
             )
-            if labels:
-                out.append(
-                    ax.text(
-                        x,
-                        y,
-                        b.id,
-                        va="center",
-                        fontsize=small,
-                        **(text | {"color": palette.ROBOT_BLOCK}),
-                        alpha=0.8,
-                    )
-                )
-    if labels:
-        for r in range(rows):
-            x, y = geometry.cell_xy(Cell(r, 0))
-            out.append(
-                ax.text(
-                    x - 0.55 * c,
-                    y,
-                    ROW_LETTERS[r],
-                    va="center",
-                    fontsize=1.1 * fontsize,
-                    fontweight="bold",
-                    **(text | {"ha": "right"}),
-                )
+    for lab in grid_labels(geometry, state, fontsize) if labels else []:
+        out.append(
+            ax.text(
+                *lab.xy,
+                lab.text,
+                ha=lab.ha,
+                va=lab.va,
+                fontsize=lab.size_pt,
+                fontweight="bold" if lab.bold else "normal",
+                color=lab.color,
+                alpha=lab.alpha if lab.alpha < 1.0 else None,
+                zorder=2,
             )
-        for k in range(cols):
-            x, y = geometry.cell_xy(Cell(rows - 1, k))
-            out.append(ax.text(x, y + 0.55 * c, str(k + 1), va="bottom", fontsize=small, **text))
+        )
     return out
 
 

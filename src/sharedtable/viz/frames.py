@@ -132,6 +132,10 @@ class Caption:
     stop: bool = False
 
 
+#: matplotlib's alignments as Pillow's anchor letters (``va="top"`` is the ascender line).
+_ANCHORS = {"left": "l", "center": "m", "right": "r", "top": "a", "bottom": "d"}
+
+
 @lru_cache(maxsize=4)
 def _unit_circle(n: int) -> np.ndarray:
     """(n, 2): ``n`` points evenly around the unit circle."""
@@ -160,7 +164,7 @@ class FrameRenderer:
         from matplotlib.figure import Figure
         from matplotlib.patches import Rectangle
 
-        from sharedtable.viz.board import draw_grid, label_fontsize
+        from sharedtable.viz.board import GridLabel, draw_grid, grid_labels, label_fontsize
 
         self.layout = layout
         self.geometry = layout.geometry
@@ -180,25 +184,25 @@ class FrameRenderer:
         ax.set_ylim(v.y0, v.y1)
         ax.axis("off")
         self._fig, self._ax = fig, ax
-        draw_grid(ax, g, layout.state, labels=True, fontsize=self.fontsize)
+        # the shapes with matplotlib, the texts with Pillow (matplotlib's text costs about
+        # 1 ms a label, half of setting up a board; the blocks' ids are Pillow's too)
+        draw_grid(ax, g, layout.state, labels=False, fontsize=self.fontsize)
+        labels = grid_labels(g, layout.state, self.fontsize)
         for o in Owner:  # the bases (shoulders) and the arm names beside them, under the arms
             bx, by = g.arm(o).base_xy
             r = g.link_radius
             ax.add_patch(
                 Rectangle((bx - r, by - r), 2 * r, 2 * r, facecolor=palette.ARM_EDGE, lw=0)
             )
-            ax.text(
-                bx + 1.8 * g.link_radius,
-                by,
-                o.value,
-                ha="left",
-                va="center",
-                fontsize=self.fontsize,
-                color=palette.LABEL,
-            )
+            labels.append(GridLabel((bx + 1.8 * r, by), o.value, self.fontsize, ha="left"))
         self._canvas.draw()
         self._renderer = self._canvas.get_renderer()
         self._buf = np.asarray(self._canvas.buffer_rgba())
+        for lab in labels:
+            anchor = _ANCHORS[lab.ha] + _ANCHORS[lab.va]
+            size_px = lab.size_pt * DPI / 72
+            xy = v.to_image(lab.xy)
+            blend_text(self._buf, xy, lab.text, lab.color, size_px, lab.bold, anchor, lab.alpha)
         self.grid_layer = self._buf.copy()
         self._layers: dict[BoardState, np.ndarray] = {}
         self._last: tuple[BoardState, np.ndarray] | None = None

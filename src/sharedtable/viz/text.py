@@ -148,12 +148,13 @@ def blend_text(
     size_px: int,
     bold: bool = False,
     anchor: str = "la",
+    alpha: float = 1.0,
 ) -> None:
     """:func:`paste_text` onto an (H, W, 3 or 4) uint8 raster ``buf``, in place (cut at its
-    edges)."""
+    edges), ``alpha`` opaque."""
     mask, (dx, dy) = text_mask(text, bold, size_px, anchor)
     x0, y0 = round(xy[0]) + dx, round(xy[1]) + dy
-    cover = np.asarray(mask, dtype=np.float32) / 255.0
+    cover = np.asarray(mask, dtype=np.float32) * (alpha / 255.0)
     h, w = buf.shape[:2]
     ys = slice(max(0, -y0), min(cover.shape[0], h - y0))
     xs = slice(max(0, -x0), min(cover.shape[1], w - x0))
