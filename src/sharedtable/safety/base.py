@@ -24,6 +24,7 @@ new model is one module and one registry entry (``docs/extending.md``).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -82,7 +83,9 @@ class SafetyTally:
     def observe(self, clearance_m: float, scale: float, required_m: float, dt_s: float) -> None:
         """One observation: the clearance [m], the command, the separation [m] the command
         needed (its margin is counted only when ``scale > 0``), the observation period [s]."""
-        self.min_clearance_m = min(self.min_clearance_m, clearance_m)
+        # Each ``if x < least: least = x`` is ``least = min(least, x)``, as it picks (NaN too).
+        if clearance_m < self.min_clearance_m:
+            self.min_clearance_m = clearance_m
         contact = clearance_m <= 0.0
         if contact and not self.in_contact:
             self.collisions += 1
@@ -94,7 +97,9 @@ class SafetyTally:
             self.moving = False
             return
         self.moving = True
-        self.turn_margin_m = min(self.turn_margin_m, clearance_m - required_m)
+        margin = clearance_m - required_m
+        if margin < self.turn_margin_m:
+            self.turn_margin_m = margin
         if scale < 1.0:
             self.slowdown_time_s += dt_s
             self.turn_slowdown_s += dt_s
@@ -186,22 +191,31 @@ def make_safety_model(
 ) -> SafetyModel:
     """Safety model ``name`` for an engine (``context``), with its ``options`` (one
     :class:`SharedTableError` line for an unknown name, key or bad value)."""
-    import inspect
-
     factory = SAFETY_MODELS.get(name)
     options = dict(options or {})
+    unknown = _unknown_options(factory, frozenset(options))
+    if unknown is not None:
+        raise SharedTableError(f"safety model {name!r}: {unknown}")
+    return factory(context or SafetyContext(), **options)
+
+
+@functools.lru_cache(maxsize=64)
+def _unknown_options(factory: SafetyFactory, names: frozenset[str]) -> str | None:
+    """Why ``factory`` does not take options ``names`` (None: it does). A pure function of
+    the two, computed once (an engine builds its model at every reset)."""
+    import inspect
+
     signature = inspect.signature(factory)
     try:
-        signature.bind(context, **options)
+        signature.bind(None, **dict.fromkeys(names))
     except TypeError:
         takes_any = any(p.kind is p.VAR_KEYWORD for p in signature.parameters.values())
         allowed = [p for p in list(signature.parameters)[1:] if not takes_any]
-        unknown = sorted(set(options) - set(allowed))
-        raise SharedTableError(
-            f"safety model {name!r}: unknown option(s) {', '.join(unknown)}"
-            + (f" (allowed: {', '.join(allowed)})" if allowed else " (it takes none)")
-        ) from None
-    return factory(context or SafetyContext(), **options)
+        unknown = sorted(names - set(allowed))
+        return f"unknown option(s) {', '.join(unknown)}" + (
+            f" (allowed: {', '.join(allowed)})" if allowed else " (it takes none)"
+        )
+    return None
 
 
 def check_safety(name: str, options: Mapping[str, Any] | None = None, source: str = "") -> None:

@@ -71,6 +71,7 @@ class BackOffHuman:
         self.backoff: Trajectory | None = None  # the retreat path while blocked
         self.backoff_clock = 0.0  # [s]
         self.backoff_floor = 0.0  # [m] clearance the retreat path was planned to keep
+        self._last_retreat: tuple | None = None  # (its situation, floor, path): _start_back_off
 
     def start_turn(self) -> None:
         self.backoff = None
@@ -82,7 +83,7 @@ class BackOffHuman:
             self._back_off_step(hum, rob, dt, now)
             return None
         if hum.traj is None:  # a failed plan: back off instead of standing in the way
-            if now >= hum.retry_at and self.motion.plan_phase(hum, rob, now):
+            if now >= hum.retry_at and self.phases.retry(hum, rob, now):
                 return None
             self._start_back_off(hum, rob, now)
             return None
@@ -129,6 +130,26 @@ class BackOffHuman:
         self.phases.coasted(hum, coast, clock_s, q)
 
     def _start_back_off(self, hum: ArmMotion, rob: Body, now: float) -> None:
+        self.backoff_clock = 0.0
+        hum.retry_at = now + self.config.replan_wait_s
+        blocked = isinstance(rob, ArmMotion) and rob.phase.moving and rob.traj is None
+        # The retreat is a pure function of where both arms stand, the human's speed and
+        # whether the robot is blocked; with a deterministic planner the last one is reused
+        # when nothing changed (the same configuration objects: neither arm moved since).
+        situation = None
+        if self.phases.same_answers and isinstance(rob, ArmMotion):
+            situation = (hum.arm, hum.q, hum.speed, rob.arm, rob.q, blocked)
+            last = self._last_retreat
+            if last is not None and all(a is b for a, b in zip(situation, last[0], strict=True)):
+                _, self.backoff_floor, self.backoff = last
+                return
+        self.backoff = self._retreat(hum, rob, blocked)
+        self._last_retreat = (
+            None if situation is None else (situation, self.backoff_floor, self.backoff)
+        )
+
+    def _retreat(self, hum: ArmMotion, rob: Body, blocked: bool) -> Trajectory:
+        """The retreat path from where the human stands (and its floor, ``backoff_floor``)."""
         checker = rob.checker_for(hum.arm, 0.0).relaxed_for(np.array(hum.q))
         # A retreat ends where the robot may resume: rest poses not clear of the robot by the
         # release clearance are no use (the robot would stay stopped by a resting human).
@@ -136,29 +157,26 @@ class BackOffHuman:
         goals = [g for g in self.motion.rest_goals(hum) if rob.clearance_to(hum.arm, g) > clear]
         res = self.motion.first_path(hum.q, goals, checker)
         self.backoff_floor = checker.margin  # the path keeps at least this clearance
-        self.backoff_clock = 0.0
-        hum.retry_at = now + self.config.replan_wait_s
         if res is not None and res.ok:
-            self.backoff = Trajectory(res.path, hum.speed)
+            home = Trajectory(res.path, hum.speed)
             # The planner checks a path at samples, the step rule every step: a path home that
             # grazes the robot between samples may be one the human cannot follow. Against a
             # stopped robot, planning again would give that path again, forever.
-            first = self.backoff.at(self.config.control_step_s)
+            first = home.at(self.config.control_step_s)
             if self._may_retreat(hum, rob, first, rob.clearance_to(hum.arm, hum.q)):
-                return
+                return home
         # No way home around the robot that the human can take: step away from the robot,
         # until its monitor would let it resume; while the robot has no path past the human
         # (a blocked query), as far as stepping away helps: it would wait as long as the
         # human stands in its way.
-        blocked = isinstance(rob, ArmMotion) and rob.phase.moving and rob.traj is None
         clear = math.inf if blocked else self.motion.release_m
-        self.backoff = Trajectory(escape_path(hum, rob, clear), hum.speed)
+        return Trajectory(escape_path(hum, rob, clear), hum.speed)
 
     def _back_off_step(self, hum: ArmMotion, rob: Body, dt: float, now: float) -> None:
         cl = rob.clearance_to(hum.arm, hum.q)
         if cl > self.motion.release_m and now >= hum.retry_at:
             self.backoff = None
-            if self.motion.plan_phase(hum, rob, now):
+            if self.phases.retry(hum, rob, now):
                 return
             self._start_back_off(hum, rob, now)
             return
@@ -174,21 +192,26 @@ class BackOffHuman:
         """The retreat's step rule: not into contact (in contact, which only a robot put onto
         the human causes, only a step out of it; ``before``: the clearance now [m]), and no
         closer than the retreat path was planned to keep, else the no-contact rule
-        (:meth:`_may_step`)."""
+        (:meth:`_no_contact`, on the same two clearances)."""
         after = rob.clearance_to(hum.arm, nxt)
         return (after > 0.0 or after > before) and (
-            after >= self.backoff_floor - 1e-6 or self._may_step(hum, rob, nxt)
+            after >= self.backoff_floor - 1e-6 or self._no_contact(after, before)
         )
 
     def _may_step(self, hum: ArmMotion, rob: Body, nxt) -> bool:
-        """The no-contact rule: a step is allowed if it keeps the human farther than the
-        contact margin from the robot, or does not bring it closer than it already is (and
-        not into contact; in contact, which only a robot moving onto the human causes, only
-        a step out of it)."""
+        """The no-contact rule (:meth:`_no_contact`) for a step to ``nxt`` [rad]."""
         after = rob.clearance_to(hum.arm, nxt)
         if after > self.config.contact_margin_m:
             return True
-        before = rob.clearance_to(hum.arm, hum.q)
+        return self._no_contact(after, rob.clearance_to(hum.arm, hum.q))
+
+    def _no_contact(self, after: float, before: float) -> bool:
+        """The no-contact rule: a step is allowed if it keeps the human farther than the
+        contact margin from the robot, or does not bring it closer than it already is (and
+        not into contact; in contact, which only a robot moving onto the human causes, only
+        a step out of it). ``before``, ``after``: the clearances [m] before and after it."""
+        if after > self.config.contact_margin_m:
+            return True
         return (after > 0.0 or after > before) and after >= before - 1e-4
 
 
