@@ -73,16 +73,17 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
+        q0, q1 = self.q_other.tolist()  # plain floats
         # The obstacle's base, elbow and hand [m] by the scalar FK (the same floats as
         # ``other.fk``, whose cosines are the C library's: tested).
-        pts = other.points(float(self.q_other[0]), float(self.q_other[1]))
+        pts = other.points(q0, q1)
         self._obs_links = arm_links(pts)  # the obstacle's links, plain floats
         self._obs_flat = (*self._obs_links[0], *self._obs_links[1])
         self._arm_args = arm.kernel_args
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
-        self._key = ((arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin),)
+        self._key = ((arm, other, (q0, q1), self.margin),)
         # Scalar clearances [m] computed so far, by configuration: a query evaluates its start
         # and goal more than once (relaxing the margin, testing the goal, stepping the
         # straight line from the start, once per goal), and its relaxed or tightened twins
