@@ -73,16 +73,17 @@ class ArmObstacleChecker:
         self.other = other
         self.q_other = np.asarray(q_other, dtype=float)
         self.margin = float(margin)
+        q0, q1 = self.q_other.tolist()  # plain floats
         # The obstacle's base, elbow and hand [m] by the scalar FK (the same floats as
         # ``other.fk``, whose cosines are the C library's: tested).
-        pts = other.points(float(self.q_other[0]), float(self.q_other[1]))
+        pts = other.points(q0, q1)
         self._obs_links = arm_links(pts)  # the obstacle's links, plain floats
         self._obs_flat = (*self._obs_links[0], *self._obs_links[1])
         self._arm_args = arm.kernel_args
         self._rr = arm.radius + other.radius
         (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
         self._lim = (float(lo0), float(hi0), float(lo1), float(hi1))
-        self._key = ((arm, other, (float(self.q_other[0]), float(self.q_other[1])), self.margin),)
+        self._key = ((arm, other, (q0, q1), self.margin),)
         # Scalar clearances [m] computed so far, by configuration: a query evaluates its start
         # and goal more than once (relaxing the margin, testing the goal, stepping the
         # straight line from the start, once per goal), and its relaxed or tightened twins
@@ -90,6 +91,7 @@ class ArmObstacleChecker:
         self._clearances: dict[tuple[float, float], float] = {}
         # Its twins by margin [m] (:meth:`_with_margin`), which share those clearances.
         self._twins: dict[float, ArmObstacleChecker] = {}
+        self._kernel_obstacles: tuple | None = None  # :attr:`kernel_obstacles`, once made
 
     _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
 
@@ -105,10 +107,16 @@ class ArmObstacleChecker:
         lim = self.arm.limits
         return lim[:, 0] - 1e-12, lim[:, 1] + 1e-12
 
-    @functools.cached_property
+    @property
     def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:
-        """The constraint as :func:`sharedtable.kernels.obstacles_slack` takes it."""
-        return (kernels.obstacle_row(self._obs_links, self._rr, self.margin),)
+        """The constraint as :func:`sharedtable.kernels.obstacles_slack` takes it (made on
+        first use: every query asks for it, and a plain attribute is cheaper to read than a
+        ``functools.cached_property``, which takes a lock on Python 3.11)."""
+        rows = self._kernel_obstacles
+        if rows is None:
+            rows = (kernels.obstacle_row(self._obs_links, self._rr, self.margin),)
+            self._kernel_obstacles = rows
+        return rows
 
     @property
     def kernel_limits(self) -> tuple[float, float, float, float]:
@@ -271,16 +279,22 @@ class AllOf:
         self.arm = checkers[0].arm
         self.margin = checkers[0].margin
         self._key = tuple(k for c in checkers for k in c.key)
+        self._kernel_obstacles: tuple | None = None  # :attr:`kernel_obstacles`, once made
 
     @property
     def key(self) -> tuple[Constraint, ...]:
         """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
         return self._key
 
-    @functools.cached_property
+    @property
     def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:
-        """Every member's constraint, in order, for :func:`sharedtable.kernels.obstacles_slack`."""
-        return tuple(row for c in self.checkers for row in c.kernel_obstacles)
+        """Every member's constraint, in order, for :func:`sharedtable.kernels.obstacles_slack`
+        (made on first use, as :attr:`ArmObstacleChecker.kernel_obstacles`)."""
+        rows = self._kernel_obstacles
+        if rows is None:
+            rows = tuple(row for c in self.checkers for row in c.kernel_obstacles)
+            self._kernel_obstacles = rows
+        return rows
 
     @property
     def kernel_limits(self) -> tuple[float, float, float, float]:
