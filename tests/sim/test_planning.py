@@ -41,6 +41,7 @@ def test_paths_are_collision_free_when_checked_densely(blocked):
                 dense = densify(res.path, 0.005)
                 assert np.all(chk.valid_many(dense)), name
                 assert np.allclose(res.path[0], s) and np.allclose(res.path[-1], g)
+                assert not res.path.flags.writeable, name  # every backend's path is read-only
 
 
 def test_exact_cost_within_2_percent_of_rrtstar(blocked):

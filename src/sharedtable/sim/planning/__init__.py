@@ -31,7 +31,8 @@ from sharedtable.sim.planning.collision import (
 
 @dataclass
 class PlanResult:
-    """A planned joint path (waypoints (k, 2) [rad], start and goal included) or a failure."""
+    """A planned joint path (waypoints (k, 2) [rad], start and goal included; read-only, a
+    cached answer's own array) or a failure."""
 
     path: np.ndarray | None
     status: str  # "straight", "solved", "goal-blocked", "no-path"

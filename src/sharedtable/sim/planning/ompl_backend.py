@@ -115,4 +115,5 @@ class OmplPlanner:
         path[0], path[-1] = start, goal
         if not checker.path_valid(path, self.step):
             return PlanResult(None, "no-path", time.perf_counter() - t0)
+        path.flags.writeable = False  # as every backend's (the exact planner's are cached)
         return PlanResult(path, "solved", time.perf_counter() - t0)
