@@ -150,6 +150,35 @@ def test_human_closest_first(layouts, models):
     assert dists[a.block] == min(dists.values())
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_the_remembered_distances_rank_as_fresh_ones(seed):
+    """The ranking's distances, remembered per location, order the human's blocks as the
+    distances computed afresh do, board after board of a seeded game in which the human's
+    blocks are also moved to other cells (as a supportive robot moves them)."""
+    rng = np.random.default_rng(seed)
+    lay = random_layout(rng)
+    model = ConflictModel.for_layout(lay)
+    h = ClosestFirstHuman(model)
+    state = lay.state
+    for _ in range(12):
+        on_grid = [b for b in state.unplaced(Owner.HUMAN) if b.cell is not None]
+        if on_grid:
+            moved = on_grid[rng.integers(len(on_grid))]
+            empty = state.empty_cells()
+            state = state.moved(moved.id, empty[rng.integers(len(empty))])
+        fresh = sorted(
+            (round(h.distance(b), 9), b.cell.row, b.cell.col, b.id)
+            for b in state.unplaced(Owner.HUMAN)
+            if b.cell is not None
+        )
+        assert [(d, b.id) for d, b in h.ranked(state)] == [(d, i) for d, _, _, i in fresh]
+        act = h.act(state, np.random.default_rng(0))
+        if act.is_idle:
+            break
+        state, _ = transition(state, IDLE, act, model)
+
+
 def test_random_layout_target_conflicts_seeded():
     a = random_layout(np.random.default_rng(3), target_conflicts=4)
     b = random_layout(np.random.default_rng(3), target_conflicts=4)

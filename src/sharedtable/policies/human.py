@@ -52,6 +52,7 @@ class _DistanceRanking:
     def __init__(self, model: ConflictModel) -> None:
         self.geometry = model.geometry
         self._base = np.array(model.geometry.arm(Owner.HUMAN).base_xy)
+        self._rounded: dict = {}  # location -> its distance rounded to 1e-9 m (fixed geometry)
 
     def distance(self, block: Block) -> float:
         """[m] from the human's base to the block."""
@@ -60,7 +61,13 @@ class _DistanceRanking:
     def ranked(self, state: BoardState) -> list[tuple[float, Block]]:
         """The human's blocks still on the grid, nearest first (ties: row, column, id)."""
         todo = [b for b in state.unplaced(Owner.HUMAN) if b.cell is not None]
-        keyed = [(round(self.distance(b), 9), b) for b in todo]
+        rounded = self._rounded
+        keyed = []
+        for b in todo:
+            d = rounded.get(b.location)
+            if d is None:
+                d = rounded[b.location] = round(self.distance(b), 9)
+            keyed.append((d, b))
         return sorted(keyed, key=lambda kb: (kb[0], kb[1].cell.row, kb[1].cell.col, kb[1].id))
 
 
