@@ -177,6 +177,21 @@ class BoardMirror:
         shape = (N_CHANNELS, self.rows, self.cols)  # the same memory, as observed
         self._board_views = {o: b.reshape(shape) for o, b in self.boards.items()}
         self.masks = {o: self.full_mask(o) for o in self.tables}
+        # per agent, what :meth:`move` updates: (owner, board, mask, support offset, number
+        # of the other's blocks, their positions, the own blocks' positions, unplaced flags)
+        self._sides = [
+            (
+                o,
+                self.boards[o],
+                self.masks[o],
+                t.support_offset,
+                len(t.other),
+                self._other_pos[o],
+                self._own_pos[o],
+                self._unplaced_other[o],
+            )
+            for o, t in self.tables.items()
+        ]
 
     def _set_block_row(self, i: int) -> None:
         loc = self.locations[i]
@@ -237,30 +252,29 @@ class BoardMirror:
             self.occupant[dst] = i
         is_robot = self.is_robot[i]
         ch = CH_ROBOT if is_robot else CH_HUMAN
-        for owner, board in self.boards.items():
+        mover = self.owner[i]
+        dest = self.dest[i]
+        for owner, board, mask, off, n_other, other_pos, own_pos, unplaced in self._sides:
             if src < n:
                 board[ch, src] = 0.0
                 board[CH_OWN, src] = 0.0
             if dst < n and (is_robot or not placed):
                 board[ch, dst] = 1.0
-            if dst < n and self.owner[i] is owner and not placed:
+            if dst < n and mover is owner and not placed:
                 board[CH_OWN, dst] = 1.0
-            if placed and self.dest[i] < n:
-                board[CH_ROBOT_DEST, self.dest[i]] = 0.0
-        for owner, mask in self.masks.items():
-            t = self.tables[owner]
-            off, n_other = t.support_offset, len(t.other)
-            j = self._other_pos[owner].get(i, -1)
+            if placed and dest < n:
+                board[CH_ROBOT_DEST, dest] = 0.0
+            j = other_pos.get(i, -1)
             if j >= 0 and placed:
-                self._unplaced_other[owner][j] = 0
+                unplaced[j] = 0
                 mask[off + j * n : off + (j + 1) * n] = 0
             if n_other:
                 if src < n:
-                    mask[off + src : off + n_other * n : n] = self._unplaced_other[owner]
+                    mask[off + src : off + n_other * n : n] = unplaced
                 if dst < n:
                     mask[off + dst : off + n_other * n : n] = 0
-            if placed and self.owner[i] is owner:
-                mask[1 + self._own_pos[owner][i]] = 0
+            if placed and mover is owner:
+                mask[1 + own_pos[i]] = 0
         # task entries whose destination cell changed occupancy
         for cell in (src, dst):
             for owner, k, b in self._dest_task.get(cell, ()):
