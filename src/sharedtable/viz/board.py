@@ -186,6 +186,11 @@ def draw_grid(
     return out
 
 
+def block_edge_pt(block: Block) -> float:
+    """[pt] the outline of ``block``'s square: thicker once it is placed."""
+    return 1.6 if block.placed else 0.7
+
+
 def block_patch(xy: np.ndarray | tuple[float, float], block: Block, cell_size: float) -> Any:
     """A square patch for ``block`` centred at ``xy`` [m], with gid ``block-<id>``."""
     from matplotlib.patches import Rectangle
@@ -197,7 +202,7 @@ def block_patch(xy: np.ndarray | tuple[float, float], block: Block, cell_size: f
         s,
         facecolor=block_color(block.owner),
         edgecolor=palette.BLOCK_EDGE,
-        linewidth=1.6 if block.placed else 0.7,
+        linewidth=block_edge_pt(block),
         zorder=3,
     )
     patch.set_gid(f"block-{block.id}")

@@ -39,6 +39,7 @@ import numpy as np
 from sharedtable.board import Block, BoardState, Owner
 from sharedtable.errors import SharedTableError
 from sharedtable.viz import palette
+from sharedtable.viz.board import block_edge_pt
 from sharedtable.viz.raster import DPI  # [px / in] of the Agg canvas (font sizes in points)
 from sharedtable.viz.text import blend_text, paste_text, text_width
 
@@ -54,7 +55,6 @@ CAPTION_PAD_PX = 4
 DASHES = (3.0, 2.0)  # [pt] the resume outline's dash pattern
 STOP_BORDER_PX = 3
 MAX_BOARD_LAYERS = 64  # board states a renderer keeps drawn (about 0.5 MB each at 400 px)
-BLOCK_EDGE_PT, PLACED_EDGE_PT = 0.7, 1.6  # [pt] a block's outline (viz.board.block_patch)
 
 
 @dataclass(frozen=True)
@@ -183,10 +183,10 @@ class FrameRenderer:
         ax.set_xlim(v.x0, v.x1)
         ax.set_ylim(v.y0, v.y1)
         ax.axis("off")
-        self._fig, self._ax = fig, ax
+        self._ax = ax
         # the shapes with matplotlib, the texts with Pillow (matplotlib's text costs about
         # 1 ms a label, half of setting up a board; the blocks' ids are Pillow's too)
-        draw_grid(ax, g, layout.state, labels=False, fontsize=self.fontsize)
+        draw_grid(ax, g, layout.state, labels=False)
         labels = grid_labels(g, layout.state, self.fontsize)
         for o in Owner:  # the bases (shoulders) and the arm names beside them, under the arms
             bx, by = g.arm(o).base_xy
@@ -196,7 +196,6 @@ class FrameRenderer:
             )
             labels.append(GridLabel((bx + 1.8 * r, by), o.value, self.fontsize, ha="left"))
         self._canvas.draw()
-        self._renderer = self._canvas.get_renderer()
         self._buf = np.asarray(self._canvas.buffer_rgba())
         for lab in labels:
             anchor = _ANCHORS[lab.ha] + _ANCHORS[lab.va]
@@ -260,12 +259,10 @@ class FrameRenderer:
         edge: str | None = None,
         linewidth_pt: float = 0.0,
         dashes: tuple[float, ...] | None = None,
-        snap: bool = False,
     ) -> None:
         """Fill (and/or outline, ``linewidth_pt`` wide, dashed by ``dashes`` [pt]) the union
-        of closed ``polygons`` [m], each of the same number of vertices
-        (:func:`sharedtable.viz.raster.draw_polygons`; ``snap``: their corners on pixel
-        centres)."""
+        of closed ``polygons`` [m], each of the same number of vertices, anti-aliased
+        (:func:`sharedtable.viz.raster.draw_polygons`)."""
         from sharedtable.viz.raster import PX_PER_PT, draw_polygons, fixed_point
 
         v = self.view
@@ -273,13 +270,12 @@ class FrameRenderer:
         image = (np.asarray(polygons) - origin) * flip  # all at once: they have one shape
         draw_polygons(
             self._buf,
-            list(fixed_point(image, snap)),
+            list(fixed_point(image)),
             face,
             alpha,
             edge,
             linewidth_pt * PX_PER_PT,
             tuple(d * PX_PER_PT for d in dashes) if dashes else None,
-            antialiased=not snap,
         )
 
     def _points(self, owner: Owner, q: Sequence[float]) -> tuple:
@@ -302,7 +298,7 @@ class FrameRenderer:
 
         cx, cy = self.view.to_image(xy)
         half = BLOCK_FRACTION * self.cell_px / 2
-        line = max(1, round((PLACED_EDGE_PT if block.placed else BLOCK_EDGE_PT) * DPI / 72))
+        line = max(1, round(block_edge_pt(block) * DPI / 72))
         # matplotlib's snapping: corners to the nearest pixel centre (odd widths) or corner
         x0, x1 = _snap(cx - half) - line // 2, _snap(cx + half) + (line + 1) // 2
         y0, y1 = _snap(cy - half) - line // 2, _snap(cy + half) + (line + 1) // 2

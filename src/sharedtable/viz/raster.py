@@ -38,13 +38,10 @@ def one_thread() -> Iterator[None]:
         cv2.setNumThreads(before)
 
 
-def fixed_point(xy_px: np.ndarray, snap: bool = False) -> np.ndarray:
+def fixed_point(xy_px: np.ndarray) -> np.ndarray:
     """(n, 2) int32 OpenCV fixed-point coordinates of image points ``xy_px`` [px] (origin at
-    the top left corner of the top left pixel); ``snap`` moves each to the nearest pixel
-    centre (as matplotlib snaps a rectangle: its outline then lies on whole pixels, crisp)."""
+    the top left corner of the top left pixel)."""
     xy = np.asarray(xy_px, dtype=float) - 0.5
-    if snap:
-        xy = np.rint(xy)
     return np.rint(xy * (1 << SHIFT)).astype(np.int32)
 
 
@@ -56,7 +53,6 @@ def draw_polygons(
     edge: str | None = None,
     line_px: float = 0.0,
     dashes_px: tuple[float, float] | None = None,
-    antialiased: bool = True,
 ) -> None:
     """Draw closed ``polygons`` (fixed point) onto ``buf`` (H, W, 4) uint8 RGBA, in place.
 
@@ -68,12 +64,8 @@ def draw_polygons(
         edge: outline colour, or None.
         line_px: outline width [px] (OpenCV draws whole pixels: at least 1).
         dashes_px: ``(on, off)`` [px] of a dashed outline, from each polygon's first point.
-        antialiased: False for shapes snapped to whole pixels (crisp, as matplotlib draws a
-            snapped rectangle).
     """
     import cv2
-
-    kind = cv2.LINE_AA if antialiased else cv2.LINE_8
 
     if alpha < 1.0:
         x0, y0, x1, y1 = _bounds(polygons, buf.shape, line_px)
@@ -87,11 +79,11 @@ def draw_polygons(
     if face is not None:
         color = _cv_color(face)
         for p in polygons:  # one by one: a compound fill would leave their overlap empty
-            cv2.fillPoly(target, [p], color, kind, SHIFT)
+            cv2.fillPoly(target, [p], color, cv2.LINE_AA, SHIFT)
     if edge is not None and line_px > 0:
         lines = polygons if not dashes_px else [d for p in polygons for d in dashed(p, dashes_px)]
         width = max(1, round(line_px))
-        cv2.polylines(target, lines, not dashes_px, _cv_color(edge), width, kind, SHIFT)
+        cv2.polylines(target, lines, not dashes_px, _cv_color(edge), width, cv2.LINE_AA, SHIFT)
     if alpha < 1.0:
         cv2.addWeighted(target, alpha, region, 1.0 - alpha, 0.0, dst=target)
         region[...] = target
