@@ -534,13 +534,18 @@ def test_cached_plans_equal_fresh_plans(arms):
         clear_caches()
         fresh = planner.plan(start, goal, chk)
         again = planner.plan(start, goal, ArmObstacleChecker(robot, human, qh.copy(), 0.02))
-        assert fresh.status == again.status
-        assert (fresh.path is None and again.path is None) or np.array_equal(fresh.path, again.path)
-        if again.path is not None:  # the cached path itself, read-only: no caller changes it
-            with pytest.raises(ValueError, match="read-only"):
+        assert again.path is fresh.path  # a hit: the cached answer itself
+        assert cache_stats()["plan results"][0] >= 1
+        clear_caches()  # and an answer computed afresh equals it
+        recomputed = planner.plan(start, goal, chk)
+        assert recomputed.status == fresh.status
+        if fresh.path is None:
+            assert recomputed.path is None
+        else:
+            assert recomputed.path is not fresh.path
+            assert recomputed.path.tobytes() == fresh.path.tobytes()
+            with pytest.raises(ValueError, match="read-only"):  # no caller changes it
                 again.path[:] = 0.0
-            assert np.array_equal(planner.plan(start, goal, chk).path, fresh.path)
-    assert cache_stats()["plan results"][0] >= 1
 
 
 def test_relaxed_margin_is_the_vectorised_rule(arms):
