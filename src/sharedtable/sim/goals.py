@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sharedtable.geometry import ArmGeometry
+from sharedtable.sim.planning.cache import LruCache
 
 CHOOSE_TOLERANCE_M = 0.05  # [m] ``ArmGeometry.choose_ik``'s default elbow-depth tolerance
 _ATOL, _RTOL = 1e-8, 1e-5  # numpy.allclose's defaults
@@ -79,17 +80,11 @@ def phase_goals(arm: ArmGeometry, xy: np.ndarray, q_now: tuple[float, float]) ->
     for a blocked motion asks for the same goals again on every retry."""
     x, y = float(xy[0]), float(xy[1])
     key = (arm, x, y, float(q_now[0]), float(q_now[1]))
-    goals = _GOALS.get(key)
-    if goals is None:
-        goals = _readonly(_phase_goals(arm, x, y, q_now, xy))
-        if len(_GOALS) >= _GOALS_KEPT:
-            _GOALS.clear()
-        _GOALS[key] = goals
-    return list(goals)
+    return list(_GOALS.get(key, lambda: _readonly(_phase_goals(arm, x, y, q_now))))
 
 
-_GOALS: dict[tuple, tuple[np.ndarray, ...]] = {}  # phase_goals' answers
-_GOALS_KEPT = 4096  # answers remembered at most (then forgotten at once)
+# phase_goals' answers (a planning cache: cleared with the others, counted by cache_stats)
+_GOALS: LruCache[tuple[np.ndarray, ...]] = LruCache("phase goals", 4096)
 
 
 def _readonly(goals: list[np.ndarray]) -> tuple[np.ndarray, ...]:
@@ -98,11 +93,11 @@ def _readonly(goals: list[np.ndarray]) -> tuple[np.ndarray, ...]:
     return tuple(goals)
 
 
-def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now, xy) -> list[np.ndarray]:
-    """:func:`phase_goals` computed."""
+def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now) -> list[np.ndarray]:
+    """:func:`phase_goals` computed, for the hand position ``(x, y)`` [m]."""
     table = ik_table(arm, x, y)
-    if not table.sols:
-        return reference_goals(arm, xy, q_now)  # out of reach: fails as it always did
+    if not table.sols:  # out of reach: fails as it always did
+        return reference_goals(arm, np.array([x, y]), q_now)
     pref = table.depth_choice
     if pref is None:
         pref = _nearest(table.sols, range(len(table.sols)), q_now)

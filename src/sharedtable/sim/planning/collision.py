@@ -91,7 +91,6 @@ class ArmObstacleChecker:
         self._clearances: dict[tuple[float, float], float] = {}
         # Its twins by margin [m] (:meth:`_with_margin`), which share those clearances.
         self._twins: dict[float, ArmObstacleChecker] = {}
-        self._kernel_obstacles: tuple | None = None  # :attr:`kernel_obstacles`, once made
 
     _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
 
@@ -107,16 +106,11 @@ class ArmObstacleChecker:
         lim = self.arm.limits
         return lim[:, 0] - 1e-12, lim[:, 1] + 1e-12
 
-    @property
+    @functools.cached_property
     def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:
         """The constraint as :func:`sharedtable.kernels.obstacles_slack` takes it (made on
-        first use: every query asks for it, and a plain attribute is cheaper to read than a
-        ``functools.cached_property``, which takes a lock on Python 3.11)."""
-        rows = self._kernel_obstacles
-        if rows is None:
-            rows = (kernels.obstacle_row(self._obs_links, self._rr, self.margin),)
-            self._kernel_obstacles = rows
-        return rows
+        first use; then an instance attribute)."""
+        return (kernels.obstacle_row(self._obs_links, self._rr, self.margin),)
 
     @property
     def kernel_limits(self) -> tuple[float, float, float, float]:
@@ -279,22 +273,17 @@ class AllOf:
         self.arm = checkers[0].arm
         self.margin = checkers[0].margin
         self._key = tuple(k for c in checkers for k in c.key)
-        self._kernel_obstacles: tuple | None = None  # :attr:`kernel_obstacles`, once made
 
     @property
     def key(self) -> tuple[Constraint, ...]:
         """Every member's constraints, in order (see :attr:`ArmObstacleChecker.key`)."""
         return self._key
 
-    @property
+    @functools.cached_property
     def kernel_obstacles(self) -> tuple[tuple[float, ...], ...]:
         """Every member's constraint, in order, for :func:`sharedtable.kernels.obstacles_slack`
         (made on first use, as :attr:`ArmObstacleChecker.kernel_obstacles`)."""
-        rows = self._kernel_obstacles
-        if rows is None:
-            rows = tuple(row for c in self.checkers for row in c.kernel_obstacles)
-            self._kernel_obstacles = rows
-        return rows
+        return tuple(row for c in self.checkers for row in c.kernel_obstacles)
 
     @property
     def kernel_limits(self) -> tuple[float, float, float, float]:
