@@ -7,11 +7,12 @@ file under the final name).
 
 **GIF.** One global palette of at most :data:`GIF_COLORS` colours, chosen once from sample
 frames (Pillow's octree, no dithering, so a pixel that does not change keeps its index; the
-octree is 5-10x faster than median cut and closer to the frames' colours, see
-``tests/viz/test_encode.py``). Every frame after the first stores only the bounding box of
-the pixels that changed, with the unchanged pixels inside it transparent (disposal "leave in
-place"); a frame identical to the previous one lengthens that frame's delay instead. Delays
-are whole centiseconds, rounded cumulatively so the average rate is ``fps``.
+octree took 3-5 ms an animation against median cut's 28-48 ms, and is closer to the
+frames' colours, see ``tests/viz/test_encode.py``). Every frame after the first stores only
+the bounding box of the pixels that changed, with the unchanged pixels inside it transparent
+(disposal "leave in place"); a frame identical to the previous one lengthens that frame's
+delay instead. Delays are whole centiseconds, rounded cumulatively so the average rate is
+``fps``.
 
 **MP4 / WebM.** H.264 (``yuv420p``, CRF 28) or VP9 through the ffmpeg binary that the
 ``imageio-ffmpeg`` wheel ships (``pip install 'sharedtable[experiments]'``); frame sizes

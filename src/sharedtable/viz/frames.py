@@ -8,7 +8,8 @@ picture's edge. The size is a multiple of 16 pixels (video codecs want that).
 :class:`FrameRenderer` draws with matplotlib's Agg renderer, OpenCV and Pillow:
 
 * once per renderer (:func:`cached_renderer` keeps one per layout in a process): the grid,
-  slots, destinations, labels, arm bases and their names, with matplotlib (the *grid* layer);
+  slots, destinations and arm bases with matplotlib, their labels and the arms' names with
+  Pillow (the *grid* layer);
 * once per distinct board state: the blocks on top of it (the *board* layer), each a square
   on whole pixels (as matplotlib snaps the board picture's) and its id with Pillow;
 * per frame: a copy of the board layer, the cell of a held block restored from the grid layer,
