@@ -214,14 +214,19 @@ class MotionPlanner:
         self.planning_time_s += time.perf_counter() - t0
         return res
 
+    def failed(self, ag: ArmMotion, retry_at_s: float, times: int = 1) -> None:
+        """``ag``'s phase query failed (``times`` times): counted as replans, no path, the
+        next attempt at world time ``retry_at_s`` [s]."""
+        self.replans += times
+        ag.traj = None
+        ag.retry_at = retry_at_s
+
     def plan_phase(self, ag: ArmMotion, other: Body, now: float) -> bool:
         """Plan ``ag``'s current moving phase; on failure schedule a retry at ``now`` +
         ``replan_wait_s``."""
         res = self.first_path(ag.q, self.goal_configs(ag), self.checker(ag, other))
         if res is None or not res.ok:
-            self.replans += 1
-            ag.traj = None
-            ag.retry_at = now + self.config.replan_wait_s
+            self.failed(ag, now + self.config.replan_wait_s)
             return False
         ag.traj = Trajectory(res.path, ag.speed)
         ag.clock = 0.0
@@ -297,9 +302,7 @@ class PhaseMachine:
         phase of the same action, fails at once, counted and rescheduled as the planner's
         failure."""
         if self.retry_fails(ag, other):
-            self.motion.replans += 1
-            ag.traj = None
-            ag.retry_at = now + self.config.replan_wait_s
+            self.motion.failed(ag, now + self.config.replan_wait_s)
             return False
         planned = self.motion.plan_phase(ag, other, now)
         known = self.same_answers and isinstance(other, ArmMotion)

@@ -357,8 +357,7 @@ class World:
         if leap is None:
             return
         if leap.robot_retries:  # as PhaseMachine.retry counts and reschedules them
-            self.motion.replans += leap.robot_retries
-            rob.retry_at = leap.robot_retry_at_s
+            self.motion.failed(rob, leap.robot_retry_at_s, leap.robot_retries)
         self.time_s = leap.time_s
         if leap.robot_path_ended:
             self.phases.coasted_into_dwell(rob, hum, leap.time_s, leap.robot_clock_s, leap.robot_q)
