@@ -272,7 +272,8 @@ class _Trial:
     def on_frame(self, display):
         """The engine's frame callback: the display, and the video and the database's feed
         if there are."""
-        takers = [t.on_frame for t in (self.video, self.feed) if t is not None]
+        frames = self.feed if self.feed is not None and self.feed.frames is not None else None
+        takers = [t.on_frame for t in (self.video, frames) if t is not None]
         if not takers:
             return display.on_frame
 
