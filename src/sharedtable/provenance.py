@@ -34,12 +34,12 @@ RESULT_CODE = (
 RESULT_DATA = ("data/models",)
 
 
-@functools.cache
-def code_fingerprint() -> str:
-    """SHA-256 (16 hex digits) of the source of the modules that decide a run's outcome."""
+def hash_sources(h, parts: tuple[str, ...]) -> None:
+    """Feed ``h`` (a hashlib hash) the package's ``.py`` sources named by ``parts``: files
+    (``.py``) and folders (their ``.py`` files, not recursive; ``""``: the package's top),
+    each preceded by its name."""
     root = resources.files("sharedtable")
-    h = hashlib.sha256()
-    for sub in RESULT_CODE:
+    for sub in parts:
         if sub.endswith(".py"):
             h.update(f"{sub}\0".encode())
             h.update(root.joinpath(sub).read_bytes())
@@ -48,6 +48,14 @@ def code_fingerprint() -> str:
         for f in sorted((p for p in folder.iterdir() if p.name.endswith(".py")), key=str):
             h.update(f"{sub}/{f.name}\0".encode())
             h.update(f.read_bytes())
+
+
+@functools.cache
+def code_fingerprint() -> str:
+    """SHA-256 (16 hex digits) of the source of the modules that decide a run's outcome."""
+    root = resources.files("sharedtable")
+    h = hashlib.sha256()
+    hash_sources(h, RESULT_CODE)
     for sub in RESULT_DATA:
         folder = root.joinpath(sub)
         for f in (

@@ -38,14 +38,12 @@ DRAWING_CODE = ("viz", "experiments/pictures.py")
 
 @lru_cache(maxsize=1)
 def drawing_digest() -> str:
-    """SHA-256 (hex) of the ``.py`` files of :data:`DRAWING_CODE` in the installed package."""
-    root = Path(__file__).resolve().parents[1]
+    """SHA-256 (hex) of the ``.py`` files of :data:`DRAWING_CODE` in the installed package
+    (:func:`sharedtable.provenance.hash_sources`, as the runs' code fingerprint)."""
+    from sharedtable.provenance import hash_sources
+
     h = hashlib.sha256()
-    for part in DRAWING_CODE:
-        path = root / part
-        files = [path] if path.is_file() else sorted(path.glob("*.py"))
-        for p in files:
-            h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
+    hash_sources(h, DRAWING_CODE)
     return h.hexdigest()
 
 
