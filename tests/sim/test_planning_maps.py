@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sharedtable import kernels
 from sharedtable.board import Cell, Owner
 from sharedtable.geometry import (
     capsule_clearance,
@@ -14,6 +15,7 @@ from sharedtable.geometry import (
     segment_distance_pre,
     segment_distance_to_links,
 )
+from sharedtable.sim.planning import maps
 from sharedtable.sim.planning.cache import LruCache, cache_stats, clear_caches
 from sharedtable.sim.planning.collision import (
     AllOf,
@@ -23,7 +25,13 @@ from sharedtable.sim.planning.collision import (
 )
 from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.planning.grid import config_grid, grid_links
-from sharedtable.sim.planning.maps import PoseDistances, grid_map, has_grid_map, rows_apart
+from sharedtable.sim.planning.maps import (
+    PoseDistances,
+    checker_rows_apart,
+    grid_map,
+    has_grid_map,
+    rows_apart,
+)
 
 N = 96
 
@@ -471,7 +479,7 @@ def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layou
         for robot in ("task-oriented", "supportive"):
             simulate_episode(layouts["hard"], robot, "stochastic", "exact", 3)
     proved = []
-    row_test = exact.rows_apart
+    row_test = exact.checker_rows_apart
 
     def counted(*args):
         proved.append(row_test(*args))
@@ -481,7 +489,7 @@ def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layou
     for name, test in (("rows", counted), ("map", lambda *args: False)):
         clear_caches()
         with monkeypatch.context() as m:
-            m.setattr(exact, "rows_apart", test)
+            m.setattr(exact, "checker_rows_apart", test)
             answers[name] = [pl.plan(s, g, c) for pl, s, g, c in asked]
     for a, b in zip(answers["rows"], answers["map"], strict=True):
         assert a.status == b.status
@@ -782,3 +790,36 @@ def test_remembered_clearances_are_the_computed_ones(arms):
             for c in twins:
                 assert c.clearance_at(*q) == fresh
                 assert c.slack(*q) == fresh - c.margin
+
+
+def test_the_row_kernel_gives_the_row_tests_verdict(arms):
+    """:func:`walls_between` (the planner's row test when compiled, on the checker's scalar
+    constraints) says apart exactly where :func:`rows_apart` (on the cached row distances)
+    does: seeded queries of both arms, with and without the rest pose's constraint, margins
+    from 0 to 0.08 m, compiled (numba; last in this file, as a process stays compiled) and
+    interpreted."""
+    pytest.importorskip("numba")
+    if not kernels.load():
+        pytest.skip("kernels kept interpreted (SHAREDTABLE_JIT=0)")
+    g, robot, human = arms
+    rng = np.random.default_rng(43)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    grid = config_grid(tuple(map(tuple, robot.limits)), N)
+    planner = ExactGridPlanner()
+    kernel = kernels.interpreted["walls_between"]
+    verdicts = []
+    for k in range(400):
+        margin = (0.0, 0.005, 0.02, 0.08)[k % 4]
+        if k % 2:
+            chk = ArmObstacleChecker(human, robot, random_q(robot, rng), margin)
+        else:
+            chk = AllOf([ArmObstacleChecker(robot, human, random_q(human, rng), margin), rest])
+        near = [planner._close(random_q(chk.arm, rng), grid, chk) for _ in range(2)]
+        want = rows_apart(chk.key, N, *near)
+        links = grid_links(chk.arm, N).link1
+        if k < 40:  # interpreted (slow): a tenth of them
+            assert kernel(N, *links, chk.kernel_obstacles, *near) == want
+        assert checker_rows_apart(chk, N, *near) == want
+        assert maps.walls_between(N, *links, chk.kernel_obstacles, *near) == want
+        verdicts.append(want)
+    assert 20 <= sum(verdicts) <= 380  # both verdicts are tested (26 apart with this seed)

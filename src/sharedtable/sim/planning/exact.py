@@ -4,7 +4,7 @@
 2. Else the configuration space is gridded (``grid`` x ``grid`` cells over the joint limits,
    :mod:`~sharedtable.sim.planning.grid`); a query whose ends a wholly blocked grid row
    separates is rejected without a collision map
-   (:func:`~sharedtable.sim.planning.maps.rows_apart`); else the map of the obstacle is
+   (:func:`~sharedtable.sim.planning.maps.checker_rows_apart`); else the map of the obstacle is
    taken from the per-pose cache (:mod:`~sharedtable.sim.planning.maps`), a query whose
    start and goal lie in different connected components of the free grid is rejected at
    once, and otherwise A* that stops at the goal (:mod:`~sharedtable.sim.planning.search`)
@@ -34,7 +34,7 @@ from sharedtable.sim.planning import PlanResult, dense, search
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import StateChecker, segment_valid
 from sharedtable.sim.planning.grid import ConfigGrid, config_grid
-from sharedtable.sim.planning.maps import GridMap, grid_map, has_grid_map, rows_apart
+from sharedtable.sim.planning.maps import GridMap, checker_rows_apart, grid_map, has_grid_map
 from sharedtable.sim.planning.search import move_table
 
 
@@ -201,7 +201,8 @@ class ExactGridPlanner:
         key = checker.key
         if not has_grid_map(key, self.grid):
             grid = _arm_grid(checker.arm, self.grid)[0]
-            if rows_apart(key, self.grid, *(self._close(q, grid, checker) for q in ends)):
+            near = (self._close(q, grid, checker) for q in ends)
+            if checker_rows_apart(checker, self.grid, *near):
                 return None
         gm = grid_map(key, self.grid)
         grid = gm.grid

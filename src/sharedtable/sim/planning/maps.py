@@ -290,6 +290,55 @@ def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray
 _WALLS: LruCache[tuple[list[int], frozenset[int]]] = LruCache("blocked rows", 256)
 
 
+def checker_rows_apart(checker, n: int, a: np.ndarray, b: np.ndarray) -> bool:
+    """:func:`rows_apart` of a checker's constraints (its ``key``). Compiled, in one kernel on
+    the constraints as the scalar kernels take them (:func:`walls_between`, the same rows and
+    floats): no :class:`PoseDistances` is built for a query this answers (most are new
+    obstacle poses: the other arm has moved)."""
+    if kernels.compiled():
+        p0, d1, sq = grid_links(checker.arm, n).link1
+        return walls_between(n, p0, d1, sq, checker.kernel_obstacles, a, b)
+    return rows_apart(checker.key, n, a, b)
+
+
+def walls_between(n, p0, d1, sq, obstacles, a, b) -> bool:
+    """:func:`rows_apart` as a kernel. The walls are the grid rows whose link 1 (``p0``,
+    ``d1`` (2, n) [m] and ``sq`` (n,) [m^2], as :class:`~sharedtable.sim.planning.grid.GridLinks`
+    holds it) is not clear of some obstacle (``obstacles``: per obstacle its two links, the
+    radii sum and the margin, as :func:`sharedtable.kernels.obstacles_slack` takes them) by
+    its margin: the floats and rule of :meth:`PoseDistances.blocked_rows` (the link-1
+    distance of :func:`sharedtable.kernels.distances_to_links`). The nodes ``a`` and ``b``
+    are apart when no free row of ``a``'s lies between the same two walls as a free row of
+    ``b``'s."""
+    blocked = np.zeros(n, dtype=np.bool_)
+    for o in obstacles:
+        for i in range(n):
+            px, py, ux, uy, ua = p0[0, i], p0[1, i], d1[0, i], d1[1, i], sq[i]
+            d = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0], o[1], o[2], o[3], o[4])
+            x = kernels.segment_distance_pre(px, py, ux, uy, ua, o[5], o[6], o[7], o[8], o[9])
+            if not (x if x < d else d) - o[10] >= o[11]:
+                blocked[i] = True
+    side = np.empty(n, dtype=np.int64)  # a free row's walls before it; -1: a wall
+    walls = 0
+    for i in range(n):
+        if blocked[i]:
+            walls += 1
+            side[i] = -1
+        else:
+            side[i] = walls
+    seen = np.zeros(n + 1, dtype=np.bool_)
+    for x in a:
+        if side[x // n] >= 0:
+            seen[side[x // n]] = True
+    for x in b:
+        if side[x // n] >= 0 and seen[side[x // n]]:
+            return False
+    return True
+
+
+kernels.register(globals(), ("walls_between",))
+
+
 def _walls(key: tuple[Constraint, ...], n: int) -> tuple[list[int], frozenset[int]]:
     """The rows of the ``n`` grid that some constraint of ``key`` blocks wholly
     (:meth:`PoseDistances.blocked_rows`), increasing, and as a set (the same rows)."""
