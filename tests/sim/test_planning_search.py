@@ -9,7 +9,7 @@ import pytest
 
 from sharedtable import kernels
 from sharedtable.board import Owner
-from sharedtable.sim.planning import search
+from sharedtable.sim.planning import dense, search
 from sharedtable.sim.planning.cache import clear_caches
 from sharedtable.sim.planning.collision import AllOf, ArmObstacleChecker
 from sharedtable.sim.planning.exact import ExactGridPlanner
@@ -179,6 +179,60 @@ def test_compiled_dense_checks_give_numpys_mask(compiled, arms):
     got = [planner._segments_valid(a, b, c) for c, a, b in cases]
     assert all(np.array_equal(x, y) for x, y in zip(got, expected, strict=True))
     assert 0.2 < np.mean(np.concatenate(expected)) < 0.98
+
+
+def _every_sample_ok(chk, a, b, step) -> bool:
+    """A segment's validity as first written: every sample tested (limits, then
+    :func:`dense.config_clear`, compiled)."""
+    arm, (ra, obstacles, radii, margins), lim = (
+        chk.arm.kernel_args,
+        chk.dense_args,
+        chk.dense_limits,
+    )
+    d = b - a
+    count = max(1, math.ceil(max(abs(d[0]), abs(d[1])) / step))
+    for i in range(1, count + 1):
+        q0, q1 = a[0] + d[0] * (i / count), a[1] + d[1] * (i / count)
+        if not (lim[0] <= q0 <= lim[1] and lim[2] <= q1 <= lim[3]):
+            return False
+        if not dense.config_clear(*arm, ra, obstacles, radii, margins, q0, q1):
+            return False
+    return True
+
+
+def test_skipping_proven_samples_keeps_every_verdict(compiled, arms):
+    """:func:`dense.segment_ok` tests the clearance only of samples its slack bound does not
+    prove: the verdict of testing every sample on seeded segments of every length, with
+    margins set to graze them (a segment's least sample clearance, to within 1e-12 to 1e-6 m,
+    either side), both arms, with and without the rest pose's constraint; the interpreted
+    kernel agrees too."""
+    g, robot, human = arms
+    rng = np.random.default_rng(35)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    kept, grazed = [], 0
+    for k in range(600):
+        arm, other = (robot, human) if k % 2 else (human, robot)
+        q_other, step = _random_q(other, rng), (0.02, 0.005, 0.1)[k % 3]
+        a = _random_q(arm, rng)
+        b = a + rng.normal(size=2) * (0.05, 0.4, 1.5)[k % 3]
+        margin = 0.02
+        if k % 4 == 0:  # graze: the margin at the least clearance of the samples
+            probe = ArmObstacleChecker(arm, other, q_other, 0.0)
+            count = max(1, math.ceil(np.max(np.abs(b - a)) / step))
+            f = np.arange(1, count + 1)[:, None] / count
+            least = float(np.min(probe.clearance(a + (b - a) * f)))
+            margin = max(0.0, least + (1, -1)[k // 4 % 2] * 10.0 ** -rng.integers(6, 13))
+            grazed += 1
+        chk = ArmObstacleChecker(arm, other, q_other, margin)
+        if arm is robot and k % 3 == 0:
+            chk = AllOf([chk, rest])
+        want = _every_sample_ok(chk, a, b, step)
+        args = (chk.arm.kernel_args, *chk.dense_args, chk.dense_limits, *a, *b, step)
+        assert dense.segment_ok(*args) == want
+        if k % 10 == 0:
+            assert PY["segment_ok"](*args) == want
+        kept.append(want)
+    assert grazed == 150 and 0.2 < np.mean(kept) < 0.9
 
 
 def test_compiled_corner_cuts_give_the_vectorised_cuts(compiled, arms):

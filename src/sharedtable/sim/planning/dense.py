@@ -71,20 +71,71 @@ def _to_links(px, py, ux, uy, ua, o) -> float:
     return x if x < d else d
 
 
+def config_slack(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1) -> float:
+    """:func:`config_clear` with its slack: ``-inf`` where that says not clear, else the least
+    over the obstacles of ``d - ra - radii[c] - margins[c]`` [m] (>= 0), ``d`` the
+    distance [m] :func:`config_clear` compares (the same floats and verdict)."""
+    a1 = h + q0
+    a2 = a1 + q1
+    ex = bx + l1 * math.cos(a1)
+    ey = by + l1 * math.sin(a1)
+    hx = ex + l2 * math.cos(a2)
+    hy = ey + l2 * math.sin(a2)
+    u1x, u1y = ex - bx, ey - by
+    u2x, u2y = hx - ex, hy - ey
+    s1 = u1x * u1x + u1y * u1y
+    s2 = u2x * u2x + u2y * u2y
+    least = math.inf
+    for c in range(len(margins)):
+        o = obstacles[c]
+        d = _to_links(bx, by, u1x, u1y, s1, o)
+        x = _to_links(ex, ey, u2x, u2y, s2, o)
+        if x < d:  # numpy.minimum of the two links' distances (no NaN here)
+            d = x
+        clear = d - ra - radii[c]
+        if not clear >= margins[c]:
+            return -math.inf
+        if clear - margins[c] < least:
+            least = clear - margins[c]
+    return least
+
+
+# [m] what a proven sample's slack bound must exceed (round-off in the samples' positions and
+# clearances, about 1e-15 m, aside), and the relative margin on the arm's reach per sample.
+_SURE_M = 2e-9
+_REACH_MARGIN = 1e-6
+
+
 def segment_ok(arm, ra, obstacles, radii, margins, lim, a0, a1, b0, b1, step) -> bool:
     """Is the segment ``(a0, a1) -> (b0, b1)`` [rad] valid at ``count = max(1, ceil(span /
     step))`` samples after its start (``span`` the max-norm length)? The arguments as
-    :func:`segments_valid` takes them."""
+    :func:`segments_valid` takes them.
+
+    Every sample's joint limits are tested; its clearance only where the last one computed
+    does not prove it: from one sample to the next no point of the arm moves farther than
+    ``reach = ((l1 + l2)|d0| + l2|d1|) / count`` [m] (``d`` the segment's joint change), so a
+    sample ``k`` samples after one of slack ``s`` [m] is clear while ``s - k reach`` exceeds
+    :data:`_SURE_M` (with :data:`_REACH_MARGIN` on ``reach``). The verdict is the one of
+    testing every sample (:func:`config_clear`), the same floats where a sample is
+    computed; only fewer are."""
     bx, by, h, l1, l2 = arm
     d0, d1 = b0 - a0, b1 - a1
     count = max(1, math.ceil(max(abs(d0), abs(d1)) / step))
+    reach = ((l1 + l2) * abs(d0) + l2 * abs(d1)) / count * (1.0 + _REACH_MARGIN)
+    proven = 0  # the samples up to this one are clear (their slack bound exceeds _SURE_M)
     for i in range(1, count + 1):
         f = i / count
         q0, q1 = a0 + d0 * f, a1 + d1 * f
         if not (lim[0] <= q0 <= lim[1] and lim[2] <= q1 <= lim[3]):
             return False
-        if not config_clear(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1):
+        if i <= proven:
+            continue
+        slack = config_slack(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1)
+        if slack < 0.0:
             return False
+        if slack > _SURE_M:  # samples i + k with slack - k * reach > _SURE_M are clear
+            ahead = (slack - _SURE_M) / reach if reach > 0.0 else math.inf
+            proven = i + (count if ahead > count else max(0, math.ceil(ahead) - 1))
     return True
 
 
@@ -214,6 +265,7 @@ kernels.register(
     globals(),
     (
         "config_clear",
+        "config_slack",
         "clearance_to",
         "_to_links",
         "segment_ok",
