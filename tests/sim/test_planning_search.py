@@ -149,6 +149,19 @@ def test_compiled_search_gives_the_interpreted_paths(compiled):
     assert search.grid_astar is not PY["grid_astar"]
 
 
+def test_searches_in_threads_reuse_no_other_threads_state(compiled):
+    """The compiled search's work arrays are kept per thread (:func:`search.work_space`):
+    searches run at once in four threads find the paths of one thread after another."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(36)
+    problems = [_problem(rng, 24, (0.6, 0.8, 1.0)[k % 3]) for k in range(40)]
+    expected = [list(_search(search.grid_astar, *p, _arrays)) for p in problems]
+    with ThreadPoolExecutor(4) as pool:
+        got = list(pool.map(lambda p: list(_search(search.grid_astar, *p, _arrays)), problems))
+    assert got == expected and sum(map(bool, expected)) > 10
+
+
 @pytest.fixture(scope="module")
 def arms(layouts):
     g = layouts["hard"].geometry
