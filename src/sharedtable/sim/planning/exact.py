@@ -55,12 +55,18 @@ class _GridSearch:
     def __init__(self, gm: GridMap) -> None:
         grid = gm.grid
         self.n = grid.n
-        self.moves, self.lengths = move_table(*map(float, grid.cell))
+        cell = tuple(map(float, grid.cell))
+        self.moves, self.lengths = move_table(*cell)
         self.compiled = kernels.compiled()
-        seq = _as_arrays if self.compiled else _as_lists
-        self.seq = seq
-        self.graph = (*seq(*grid.axes, gm.free), seq(np.zeros(grid.n * grid.n, dtype=np.int64))[0])
-        self.tables = (seq(*self.moves), seq(self.lengths)[0])
+        if self.compiled:  # the move tables made once, the bans in a kept array (zeroed)
+            self.seq = _as_arrays
+            banned = search.no_bans(grid.n * grid.n)
+            self.tables = search.move_arrays(*cell)
+        else:
+            self.seq = _as_lists
+            banned = [0] * (grid.n * grid.n)
+            self.tables = (_as_lists(*self.moves), list(self.lengths))
+        self.graph = (*self.seq(*grid.axes, gm.free), banned)
 
     def ban(self, a: int, b: int) -> None:
         """Leave out the grid edge between nodes ``a`` and ``b`` (both ways)."""

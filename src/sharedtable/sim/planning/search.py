@@ -52,6 +52,27 @@ def move_table(cell0: float, cell1: float) -> tuple[tuple[tuple[int, ...], ...],
     return tuple(zip(*rows, strict=True)), tuple(lengths)
 
 
+@functools.lru_cache(maxsize=8)
+def move_arrays(cell0: float, cell1: float) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """:func:`move_table` as the compiled :func:`grid_astar` takes it: six int64 arrays of 16
+    offsets and the 16 lengths [rad], made once per cell size (shared: never written; left
+    writable, as read-only arrays would compile the search once more for their type)."""
+    rows, lengths = move_table(cell0, cell1)
+    return tuple(np.array(r, dtype=np.int64) for r in rows), np.array(lengths)
+
+
+def no_bans(nn: int) -> np.ndarray:
+    """A zeroed ban mask (``nn``,) int64 for one query's searches (:func:`grid_astar`'s
+    ``banned``): the same array on every call of a thread for a size, zeroed again (a query's
+    bans end with it)."""
+    kept = _WORK.__dict__
+    banned = kept.get(("bans", nn))
+    if banned is None:
+        banned = kept[("bans", nn)] = np.empty(nn, dtype=np.int64)
+    banned.fill(0)
+    return banned
+
+
 def move_between(n: int, a: int, b: int, moves) -> int:
     """The move (0-15 of :func:`move_table`'s ``moves``) from grid node ``a`` to node ``b`` of
     an ``n`` x ``n`` grid, else -1."""
