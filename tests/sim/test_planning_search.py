@@ -399,6 +399,33 @@ def test_compiled_maps_give_numpys_free_nodes_and_components(compiled, arms):
         assert np.array_equal(a.labels, b.labels)
 
 
+def test_compiled_labels_are_ndimages(compiled):
+    """:func:`maps.four_labels` numbers the 4-connected components as
+    ``scipy.ndimage.label`` does (the same array and count) on seeded images of every free
+    fraction, from single rows to the planner's 96 x 96, blobs and noise."""
+    from scipy.ndimage import label
+
+    from sharedtable.sim.planning import maps
+
+    rng = np.random.default_rng(37)
+    four = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]])
+    counts = []
+    for k in range(400):
+        n = (1, 2, 7, 31, 96)[k % 5]
+        img = rng.random((n, n)) < rng.random()
+        if k % 2:  # blobs: a smoothed field cut at a level, as obstacle maps look
+            field = rng.random((n, n))
+            for _ in range(3):
+                field = (field + np.roll(field, 1, 0) + np.roll(field, 1, 1)) / 3
+            img = field > np.median(field)
+        want, count = label(img, structure=four)
+        out = np.empty(n * n, dtype=np.int32)
+        assert maps.four_labels(n, img.ravel(), out) == count
+        assert np.array_equal(out, want.ravel())
+        counts.append(count)
+    assert max(counts) > 50 and 0 in counts
+
+
 def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
     """The rows' elbow bounds and the maps' node slack bounds, compiled, are numpy's floats
     (seeded obstacle poses and margins, some rows' link-2 distances computed, some not)."""

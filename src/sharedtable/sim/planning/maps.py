@@ -195,25 +195,79 @@ def _compute_grid_map(key: tuple[Constraint, ...], n: int) -> GridMap:
     grid = config_grid(tuple(map(tuple, arm.limits)), n)
     # Every grid move passes through cells that link its ends by unit steps (grid.MOVES), so
     # the free graph's components are the 4-connected components of the free cells.
-    # (ndimage labels them in about 0.1 ms, ten times faster than csgraph on the unit edges;
-    # its import, about 0.14 s once per process, is repaid after a few dozen episodes.)
-    from scipy.ndimage import label
-
-    if kernels.compiled():  # one pass per constraint (the same mask)
+    # Interpreted, ndimage labels them (about 0.1 ms, ten times faster than csgraph on the unit
+    # edges; its import, about 0.14 s once per process, is repaid after a few dozen episodes);
+    # compiled, :func:`four_labels` (the same labels, in about half the time, no import).
+    if kernels.compiled():  # one pass per constraint (the same mask), one for the labels
         free = np.ones(n * n, dtype=bool)
         for arm_, other, q_other, margin in key:
             pose_distances(arm_, other, q_other, n).free_into(margin, free)
+        labels = np.empty(n * n, dtype=np.int32)
+        four_labels(n, free, labels)
     else:
         free = free_nodes(key[0], n)
         for constraint in key[1:]:
             free = free & free_nodes(constraint, n)
-    labels = label(free.reshape(n, n), structure=_FOUR)[0].ravel()
+        from scipy.ndimage import label
+
+        labels = label(free.reshape(n, n), structure=_FOUR)[0].ravel()
     for arr in (free, labels):
         arr.flags.writeable = False
     return GridMap(grid, free, labels, key)
 
 
 _FOUR = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]])  # 4-connectivity
+
+
+def four_labels(n, free, out) -> int:
+    """The 4-connected components of the free nodes ``free`` (n*n,) of an ``n`` x ``n`` grid
+    into ``out`` (n*n,) int32, and how many (a kernel): 0 where not free, else 1, 2, ... in
+    the order of each component's first node in raster order, which is how
+    ``scipy.ndimage.label`` numbers them (the same labels, tested). One raster pass joins
+    each free node's provisional label with the ones above and to its left (union-find, the
+    smaller root kept), a second numbers the roots."""
+    parent = np.empty(n * n + 1, dtype=np.int32)
+    made = 1
+    for i in range(n):
+        for j in range(n):
+            k = i * n + j
+            if not free[k]:
+                out[k] = 0
+                continue
+            up = out[k - n] if i > 0 else 0
+            left = out[k - 1] if j > 0 else 0
+            if up == 0 and left == 0:
+                parent[made] = made
+                out[k] = made
+                made += 1
+            elif up == 0:
+                out[k] = left
+            else:
+                out[k] = up
+                if left != 0 and left != up:
+                    a, b = _root(parent, up), _root(parent, left)
+                    if a < b:
+                        parent[b] = a
+                    elif b < a:
+                        parent[a] = b
+    final = np.zeros(made, dtype=np.int32)
+    count = 0
+    for k in range(n * n):
+        if out[k]:
+            r = _root(parent, out[k])
+            if final[r] == 0:
+                count += 1
+                final[r] = count
+            out[k] = final[r]
+    return count
+
+
+def _root(parent, x) -> int:
+    """The root of ``x`` in the union-find forest ``parent`` (halving the path)."""
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
 
 
 def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, obstacle, out):
@@ -268,7 +322,9 @@ def slack_bounds_into(n, link1, elbow_bound, done, link2, rr, margin, first, out
                 out[i * n + j] = s
 
 
-kernels.register(globals(), ("and_free_nodes", "elbow_bounds", "slack_bounds_into"))
+kernels.register(
+    globals(), ("and_free_nodes", "elbow_bounds", "slack_bounds_into", "four_labels", "_root")
+)
 
 
 def rows_apart(key: tuple[Constraint, ...], n: int, a: np.ndarray, b: np.ndarray) -> bool:
