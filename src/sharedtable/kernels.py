@@ -242,7 +242,7 @@ def path_at(ts, xs, ys, t):
 
 def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
               h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r,
-              known, min_seen, r_until, r_wait, r_then):  # fmt: skip
+              known, min_seen, r_until, r_wait, r_then, h_then):  # fmt: skip
     """The run-ahead loop of :func:`sharedtable.sim.leap.ordinary_steps` (see there): how many
     control steps from world time ``t`` [s] are ordinary, and the state after them.
 
@@ -259,10 +259,13 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     ``r_wait``: > 0 when such a retry fails at once and is rescheduled that much later [s] (an
     ordinary step), else a retry is an event. ``r_then``: the end [s] (minus the tolerance) of
     the dwell the robot's path runs into at its end, which is then ordinary: the robot stands
-    at the path's last point, its clock from 0 (NaN: the path's end is an event).
+    at the path's last point, its clock from 0 (NaN: the path's end is an event); ``h_then``
+    likewise for the human, whose step onto its path's last point has its clearance computed
+    exactly (the human moves before the monitor observes).
 
     Returns ``(steps, t, robot clock, human clock, least clearance computed)`` (inf: none), then
-    the retries passed, the robot's next retry time [s] and whether its path ended.
+    the retries passed, the robot's next retry time [s] and whether its path ended, and whether
+    the human's did.
     """
     lo, hi = band
     ahead = 0
@@ -270,7 +273,7 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     floor = max(lo, min_seen)  # a skipped step's clearance stays above this
     steps = 0
     retries = 0
-    ended = False
+    ended = h_ended = False
     while steps < horizon and t < until:  # step ``steps + 1`` starts at ``t``
         retry = t >= r_until
         if retry and not r_wait > 0.0:
@@ -278,15 +281,21 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
         hnext = hclock + h_dt
         rnext = rclock + r_dt
         ends = rnext >= r_end
-        if hnext >= h_end or (ends and not (r_on and r_then == r_then)):  # NaN: an event
+        h_ends = hnext >= h_end
+        if h_ends and not (h_on and h_then == h_then):  # NaN: an event
+            break
+        if ends and not (r_on and r_then == r_then):
             break
         ahead += 1
         bound = ahead * reach + spare
         # Skipped: certainly quiet, and no lower than the smallest clearance so far.
-        if not (known - bound > floor and known + bound < hi):
+        if h_ends or not (known - bound > floor and known + bound < hi):
             if r_on and steps:
                 rq1, rq2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
-            if h_on:
+            if h_ends:  # at its path's last point (as PhaseMachine.advance puts it)
+                n = len(hpath[0])
+                hq1, hq2 = hpath[1][n - 1], hpath[2][n - 1]
+            elif h_on:
                 hq1, hq2 = path_at(hpath[0], hpath[1], hpath[2], hnext)
             d = arm_distance(
                 rarm[0], rarm[1], rarm[2], rarm[3], rarm[4], rq1, rq2,
@@ -308,10 +317,13 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
             rq1, rq2 = rpath[1][n - 1], rpath[2][n - 1]
             r_on, ended = False, True
             rnext, r_end, r_then = 0.0, r_then, math.nan
+        if h_ends:  # likewise the human (standing where its clearance was just computed)
+            h_on, h_ended = False, True
+            hnext, h_end, h_then = 0.0, h_then, math.nan
         steps += 1
         t += dt
         hclock, rclock = hnext, rnext
-    return steps, t, rclock, hclock, low, retries, r_until, ended
+    return steps, t, rclock, hclock, low, retries, r_until, ended, h_ended
 
 
 def path_rate(ts, xs, ys, w1, w2, t) -> float:
@@ -339,7 +351,7 @@ def path_rate(ts, xs, ys, w1, w2, t) -> float:
 def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
                h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
                known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait,
-               r_then):  # fmt: skip
+               r_then, h_then):  # fmt: skip
     """The whole arithmetic of :func:`sharedtable.sim.leap.ordinary_steps` (see there): the
     per-step reach of each arm on its path (:func:`path_rate` times ``dt`` [s], with a
     relative margin of 1e-6), how far each stands from its path's point at its clock, the
@@ -348,7 +360,7 @@ def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_
     configurations after it [rad]. Arguments otherwise as :func:`run_ahead` takes them.
 
     Returns ``(steps, t, robot clock, human clock, least clearance, rq1, rq2, hq1, hq2,
-    retries, robot's next retry time, robot's path ended)``.
+    retries, robot's next retry time, robot's path ended, human's path ended)``.
     """
     rw1, rw2, hw1, hw2 = rarm[3] + rarm[4], rarm[4], harm[3] + harm[4], harm[4]
     reach, dev_r, dev_h = 0.0, 0.0, 0.0
@@ -365,19 +377,22 @@ def leap_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_
         moved_r = rw1 * abs(rq1 - rq1_then) + rw2 * abs(rq2 - rq2_then)
         moved_h = hw1 * abs(hq1 - hq1_then) + hw2 * abs(hq2 - hq2_then)
         spare += moved_r + moved_h + dev_r + dev_h
-    steps, t, rclock, hclock, low, retries, r_until, ended = run_ahead(
+    steps, t, rclock, hclock, low, retries, r_until, ended, h_ended = run_ahead(
         rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
         h_end, hq1, hq2, radii, band, t, dt, until, horizon, reach, slack, spare, dev_r, known,
-        min_seen, r_until, r_wait, r_then,
+        min_seen, r_until, r_wait, r_then, h_then,
     )  # fmt: skip
     if ended:
         n = len(rpath[0])
         rq1, rq2 = rpath[1][n - 1], rpath[2][n - 1]
     elif r_on:
         rq1, rq2 = path_at(rpath[0], rpath[1], rpath[2], rclock)
-    if h_on:
+    if h_ended:
+        n = len(hpath[0])
+        hq1, hq2 = hpath[1][n - 1], hpath[2][n - 1]
+    elif h_on:
         hq1, hq2 = path_at(hpath[0], hpath[1], hpath[2], hclock)
-    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until, ended
+    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until, ended, h_ended
 
 
 _KERNELS = ("segment_distance", "arm_links", "links_distance", "arm_to_links_distance")

@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from sharedtable.board import Owner
+from sharedtable.board import Cell, Owner
 from sharedtable.geometry import arm_clearance
 from sharedtable.layout import load_layout
 from sharedtable.sim.config import SimConfig
@@ -173,26 +173,43 @@ def arm_motion(owner, arm, q) -> ArmMotion:
 
 
 def brute_force(
-    rob, rc: Coast, hum, hc: Coast, band, min_seen, t, dt, max_t, horizon, wait=0.0, then=None
+    rob,
+    rc: Coast,
+    hum,
+    hc: Coast,
+    band,
+    min_seen,
+    t,
+    dt,
+    max_t,
+    horizon,
+    wait=0.0,
+    then=None,
+    h_then=None,
 ):
     """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed (with
     ``wait`` > 0 the robot's retries fail at once, each rescheduled ``wait`` later; with a
-    dwell ``then`` [s] its path's end runs into that dwell, at the path's last point)."""
+    dwell ``then`` [s] its path's end runs into that dwell, at the path's last point, and
+    ``h_then`` likewise the human's, which moves before the clearance is measured)."""
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
     until = (
         min(max_t, hc.until_time_s) if wait > 0 else min(max_t, rc.until_time_s, hc.until_time_s)
     )
     rclock, hclock, rq, low, steps = rc.clock_s, hc.clock_s, rob.q, math.inf, 0
     retry_at, retries, r_traj, r_end, ended = rc.until_time_s, 0, rc.traj, rc.end_s, False
+    h_traj, h_end, h_ended, hq = hc.traj, hc.end_s, False, hum.q
     while steps < horizon and t < until:
         retry = t >= retry_at
         hn = hclock + dt if hc.advances else hclock
         rn = rclock + dt if rc.advances else rclock
         ends = rc.advances and rn >= r_end - 1e-9
-        if (hc.advances and hn >= hc.end_s - 1e-9) or (ends and (then is None or not r_traj)):
+        h_ends = hc.advances and hn >= h_end - 1e-9
+        if (h_ends and (h_then is None or not h_traj)) or (ends and (then is None or not r_traj)):
             break
-        hq = hc.traj.at(hn) if hc.traj else hum.q
-        c = arm_clearance(ROBOT, rq, HUMAN, hq)
+        hq_next = hq
+        if h_traj:
+            hq_next = h_traj.at(h_traj.duration) if h_ends else h_traj.at(hn)
+        c = arm_clearance(ROBOT, rq, HUMAN, hq_next)
         if not lo < c < band[1]:
             break
         low = min(low, c)
@@ -207,10 +224,12 @@ def brute_force(
                 None,
                 True,
             )
-        steps, t, hclock, rclock = steps + 1, t + dt, hn, rn
+        if h_ends:  # standing at its path's last point, dwelling, its clock from 0
+            h_traj, hn, h_end, h_then, h_ended = None, 0.0, h_then, None, True
+        steps, t, hclock, rclock, hq = steps + 1, t + dt, hn, rn, hq_next
         if r_traj:
             rq = r_traj.at(rclock)
-    return steps, t, rclock, hclock, low, retries, retry_at, ended, rq
+    return steps, t, rclock, hclock, low, retries, retry_at, ended, rq, h_ended, hq
 
 
 START_S = 0.4  # [s] world time at the start of a scenario
@@ -259,7 +278,8 @@ def scenarios(draw):
             if draw(st.booleans()):
                 pts.insert(1, (draw(st.floats(-2.0, 2.0)), draw(st.floats(0.2, 6.0))))
             traj = Trajectory(np.array(pts), draw(st.floats(1.0, 4.0)))
-            clock = draw(st.floats(0.0, 0.5)) * traj.duration
+            # from its start or near its end (which a leap then often reaches)
+            clock = draw(st.one_of(st.floats(0.0, 0.5), st.floats(0.9, 1.0))) * traj.duration
             above = draw(st.sampled_from([-math.inf, 0.0, 0.005, 0.05]))
             coasts.append(Coast(clock, True, traj.duration, traj, above_clearance_m=above))
             q = traj.at(clock)
@@ -305,12 +325,14 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
         last = (arm_clearance(ROBOT, rq_then, HUMAN, hq_then), rq_then, hq_then)
     # Sometimes the robot's retries (a retry coast) fail at once: ordinary steps, counted.
     wait = float(rng.choice([0.0, 0.1, 0.07])) if rc.until_time_s < math.inf else 0.0
-    # Sometimes the robot's path runs into a dwell at its end: ordinary too.
+    # Sometimes either arm's path runs into a dwell at its end: ordinary too.
     then = [None, 0.2, 0.013][int(rng.integers(3))] if rc.traj else None
-    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last, wait, then)
-    steps, t_end, rclock, hclock, low, retries, retry_at, ended, rq_end = brute_force(
-        rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096, wait, then
+    h_then = [None, 0.2, 0.013][int(rng.integers(3))] if hc.traj else None
+    got = ordinary_steps(rob, rc, hum, hc, band, min_seen, t, dt, max_t, last, wait, then, h_then)
+    steps, t_end, rclock, hclock, low, retries, retry_at, ended, rq_end, h_ended, hq_end = (
+        brute_force(rob, rc, hum, hc, band, min_seen, t, dt, max_t, 4096, wait, then, h_then)
     )
+    event(f"paths ended: robot {ended}, human {h_ended}")
     if steps == 0:
         assert got is None
         return
@@ -324,9 +346,53 @@ def test_ordinary_steps_equal_the_rules_step_by_step(scenario):
     # the monitor's minimum comes out the same (skipped steps were no lower than it)
     assert min(min_seen, got.min_clearance_m) == min(min_seen, low)
     assert got.robot_q == rq_end
-    assert got.human_q == (hc.traj.at(hclock) if hc.traj else hq)
+    assert got.human_q == hq_end
     assert (got.robot_retries, got.robot_retry_at_s) == (retries, retry_at)
-    assert got.robot_path_ended == ended
+    assert (got.robot_path_ended, got.human_path_ended) == (ended, h_ended)
+
+
+def test_a_leap_runs_over_the_humans_path_end_into_its_dwell():
+    """Seeded scenarios built to reach it: the human near the end of a path between poses
+    over cells, the robot standing still, dwelling or on a path, a band no step leaves. The
+    leap runs over the human's path end into its dwell (at the path's last point, its clock
+    from 0) exactly as the rules step by step do, and without ``then_dwell_s`` it stops there."""
+    rng = np.random.default_rng(38)
+    ended = 0
+    for k in range(200):
+        dt = (0.02, 0.013)[k % 2]
+        cells = [CELLS[int(i)] for i in rng.integers(len(CELLS), size=4)]
+        ik = [
+            arm.choose_ik(GEOMETRY.cell_xy(Cell(*c)))
+            for arm, c in zip((ROBOT, ROBOT, HUMAN, HUMAN), cells, strict=True)
+        ]
+        htraj = Trajectory(np.array(ik[2:]), float(rng.uniform(1.0, 4.0)))
+        hc = Coast(float(rng.uniform(0.8, 1.0)) * htraj.duration, True, htraj.duration, htraj)
+        hq = htraj.at(hc.clock_s)
+        rq = tuple(map(float, ik[0]))
+        rc = (STILL, Coast(float(rng.uniform(0.0, 0.2)), True, 0.6))[k % 3 % 2]
+        if k % 3 == 2:
+            rtraj = Trajectory(np.array(ik[:2]), float(rng.uniform(1.0, 4.0)))
+            rc = Coast(0.0, True, rtraj.duration, rtraj)
+        rob, hum = arm_motion(Owner.ROBOT, ROBOT, rq), arm_motion(Owner.HUMAN, HUMAN, hq)
+        band, h_then = (-math.inf, math.inf), (0.2, 0.013)[k % 2]
+        if rc is STILL:  # the band's low end at the path end's own clearance, either side
+            end_c = arm_clearance(ROBOT, rq, HUMAN, htraj.at(htraj.duration))
+            band = (end_c + (1e-12, -1e-12)[k // 3 % 2], math.inf)
+        for then in (h_then, None):
+            got = ordinary_steps(rob, rc, hum, hc, band, math.inf, START_S, dt, 60.0, None,
+                                 0.0, None, then)  # fmt: skip
+            want = brute_force(rob, rc, hum, hc, band, math.inf, START_S, dt, 60.0, 4096, 0.0,
+                               None, then)  # fmt: skip
+            if want[0] == 0:
+                assert got is None
+                continue
+            assert (got.steps, got.time_s, got.robot_clock_s, got.human_clock_s) == want[:4]
+            assert (got.robot_q, got.human_q, got.human_path_ended) == (want[8], want[10], want[9])
+            assert got.min_clearance_m == want[4]
+            ended += got.human_path_ended
+            if then is None:
+                assert not got.human_path_ended
+    assert 100 < ended < 200  # the sharp bands stop some at the path's end
 
 
 def clearances(rob, rc, hum, hc, t, dt, max_t) -> list[float]:

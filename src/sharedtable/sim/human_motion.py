@@ -51,6 +51,13 @@ class HumanMotionModel(Protocol):
         """The world jumped over ordinary steps of ``coast``: the clock [s] and configuration
         [rad] they ended with."""
 
+    def coasted_into_dwell(
+        self, hum: ArmMotion, rob: Body, now: float, clock_s: float, q: tuple[float, float]
+    ) -> None:
+        """The world jumped over the end of ``coast``'s path into the dwell after it (only for
+        a model whose coasts set ``then_dwell_s``): the phase ended at world time ``now``
+        [s], then the dwell's clock [s] and the path's last point ``q`` [rad]."""
+
 
 HUMAN_MOTIONS: Registry[type] = Registry("human motion model")
 
@@ -99,7 +106,8 @@ class BackOffHuman:
     def coast(self, hum: ArmMotion) -> Coast | None:
         """Dwelling or waiting as the phase machine says. On its planned path while each step
         keeps it farther than the contact margin from the robot (:meth:`_may_step` is then
-        true without comparing with the clearance before the step). Backing off, before its
+        true without comparing with the clearance before the step), its end into a dwell
+        included (:meth:`coasted_into_dwell`). Backing off, before its
         retry time: along the retreat path while each step keeps it clear of the robot by
         the path's floor or the contact margin, or, at the path's end, standing still."""
         if not hum.phase.moving:
@@ -118,8 +126,10 @@ class BackOffHuman:
             )
         if hum.traj is None:
             return None
-        cm = self.config.contact_margin_m
-        return Coast(hum.clock, True, hum.traj.duration, hum.traj, above_clearance_m=cm)
+        cm, then = self.config.contact_margin_m, self.phases.then_dwell_s(hum)
+        return Coast(
+            hum.clock, True, hum.traj.duration, hum.traj, above_clearance_m=cm, then_dwell_s=then
+        )
 
     def coasted(self, hum: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
         if self.backoff is not None and hum.phase.moving:
@@ -128,6 +138,13 @@ class BackOffHuman:
                 hum.q = q
             return
         self.phases.coasted(hum, coast, clock_s, q)
+
+    def coasted_into_dwell(
+        self, hum: ArmMotion, rob: Body, now: float, clock_s: float, q: tuple[float, float]
+    ) -> None:
+        """The world jumped over the end of the human's path into its dwell (its coast's
+        ``then_dwell_s``): the phase machine's step there, then the dwell's clock [s]."""
+        self.phases.coasted_into_dwell(hum, rob, now, clock_s, q)
 
     def _start_back_off(self, hum: ArmMotion, rob: Body, now: float) -> None:
         self.backoff_clock = 0.0

@@ -3,7 +3,9 @@
 Between events both arms only *coast* (:class:`~sharedtable.sim.motion.Coast`): each stands
 still, dwells (its phase clock advances) or follows its planned trajectory, the safety model
 keeps its command and only lowers its minima (clearance, margin), and nothing is planned. An
-*event* is whatever else a control step may do: a phase ends, a blocked query is retried (but
+*event* is whatever else a control step may do: a phase ends (but an arm's path running into
+the dwell after it, reach -> grasp or carry -> release, where nothing is planned or released:
+the coast's ``then_dwell_s``), a blocked query is retried (but
 the robot's retry of a query known to fail again, which is only counted and rescheduled), the
 episode hits its time limit, the model stops or resumes the robot or a contact begins or ends,
 or a human motion model's own rule for its steps fails (:meth:`HumanMotionModel.coast`). The
@@ -61,6 +63,7 @@ class Leap(NamedTuple):
     robot_retries: int = 0  # the robot's planning retries in them that failed at once
     robot_retry_at_s: float = math.inf  # [s] the robot's next retry time after them
     robot_path_ended: bool = False  # the robot's path ended in them, into its next dwell
+    human_path_ended: bool = False  # the human's likewise
 
 
 def ordinary_steps(
@@ -76,6 +79,7 @@ def ordinary_steps(
     last: tuple[float, tuple[float, float], tuple[float, float]] | None = None,
     retry_wait_s: float = 0.0,
     robot_then_dwell_s: float | None = None,
+    human_then_dwell_s: float | None = None,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -107,6 +111,7 @@ def ordinary_steps(
             when that end neither plans nor releases (:meth:`PhaseMachine.then_dwell_s
             <sharedtable.sim.motion.PhaseMachine.then_dwell_s>`): ordinary, the robot then
             standing at the path's last point with its clock from 0; None: an event.
+        human_then_dwell_s: the same for the human's path (its coast's ``then_dwell_s``).
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -128,6 +133,7 @@ def ordinary_steps(
     else:
         known, rq_then, hq_then = last
     then = math.nan if robot_then_dwell_s is None else robot_then_dwell_s - _END_S
+    h_then = math.nan if human_then_dwell_s is None else human_then_dwell_s - _END_S
     out = kernels.leap_ahead(
         rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rc.clock_s,
         r_dt, r_end, rob.q[0], rob.q[1],
@@ -135,11 +141,11 @@ def ordinary_steps(
         h_dt, h_end, hum.q[0], hum.q[1],
         (rarm.radius, harm.radius), (lo, band[1]), time_s, dt, until, HORIZON_STEPS, SLACK_M,
         last is not None, known, rq_then[0], rq_then[1], hq_then[0], hq_then[1], min_seen_m,
-        rc.until_time_s, retry_wait_s, then,
+        rc.until_time_s, retry_wait_s, then, h_then,
     )  # fmt: skip
-    steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at, ended = out
+    steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at, ended, h_ended = out
     if steps == 0:
         return None
     rq = (rq1, rq2) if rtraj else rob.q
     hq = (hq1, hq2) if htraj else hum.q
-    return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at, ended)
+    return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at, ended, h_ended)

@@ -124,7 +124,10 @@ class Coast(NamedTuple):
     (an event, which the step-by-step path executes) at the step whose clock reaches ``end_s``
     (within the phase machine's 1e-9 s), at the first step starting at world time
     ``until_time_s`` or later (a planning retry), and at a step after which the arms'
-    clearance is not above ``above_clearance_m`` (a model's own rule for its steps).
+    clearance is not above ``above_clearance_m`` (a model's own rule for its steps). A path
+    whose end runs into a dwell of ``then_dwell_s`` [s] (reach -> grasp, carry -> release:
+    nothing planned or released, :meth:`PhaseMachine.then_dwell_s`) makes that end ordinary
+    too: the arm then stands at the path's last point, dwelling, its clock from 0.
 
     A named tuple (made anew at every executed control step: cheap to build).
     """
@@ -135,6 +138,7 @@ class Coast(NamedTuple):
     traj: Trajectory | None = None  # the path followed (None: standing still)
     until_time_s: float = math.inf  # [s] world time from which a step is an event
     above_clearance_m: float = -math.inf  # [m] steps are ordinary while clearance stays above
+    then_dwell_s: float | None = None  # [s] the dwell the path's end runs into (None: an event)
 
 
 STILL = Coast()  # an arm that does nothing over the coming steps (waiting, or held by safety)
@@ -363,7 +367,7 @@ class PhaseMachine:
             return Coast(ag.clock, True, self.dwell_s(ag))
         if ag.traj is None:  # a blocked query, retried at ``retry_at``
             return Coast(until_time_s=ag.retry_at)
-        return Coast(ag.clock, True, ag.traj.duration, ag.traj)
+        return Coast(ag.clock, True, ag.traj.duration, ag.traj, then_dwell_s=self.then_dwell_s(ag))
 
     def coasted(self, ag: ArmMotion, coast: Coast, clock_s: float, q: tuple[float, float]) -> None:
         """The world jumped over ordinary steps of ``coast`` (:meth:`coast`): the clock [s] and

@@ -334,11 +334,9 @@ class World:
         c = self.config
         # A blocked robot's retries that would fail at once (the same query, with the human
         # standing still through the leap: no path to follow) are ordinary steps; so is the
-        # end of the robot's path where it runs into a dwell.
-        wait, then = 0.0, None
-        if rob_coast.traj is not None:
-            then = self.phases.then_dwell_s(rob)
-        elif rob_coast.until_time_s < math.inf and hum_coast.traj is None:
+        # end of either arm's path where it runs into a dwell (its coast's then_dwell_s).
+        wait = 0.0
+        if rob_coast.traj is None and rob_coast.until_time_s < math.inf and hum_coast.traj is None:
             wait = c.replan_wait_s if self.phases.retry_fails(rob, hum) else 0.0
         leap = ordinary_steps(
             rob,
@@ -352,18 +350,24 @@ class World:
             c.max_episode_s,
             self._last_clearance,
             wait,
-            then,
+            rob_coast.then_dwell_s,
+            hum_coast.then_dwell_s,
         )
         if leap is None:
             return
         if leap.robot_retries:  # as PhaseMachine.retry counts and reschedules them
             self.motion.failed(rob, leap.robot_retry_at_s, leap.robot_retries)
         self.time_s = leap.time_s
+        if leap.human_path_ended:  # its phase done first, as the human moves first
+            self.human_motion.coasted_into_dwell(
+                hum, rob, leap.time_s, leap.human_clock_s, leap.human_q
+            )
+        else:
+            self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
         if leap.robot_path_ended:
             self.phases.coasted_into_dwell(rob, hum, leap.time_s, leap.robot_clock_s, leap.robot_q)
         else:
             self.phases.coasted(rob, rob_coast, leap.robot_clock_s, leap.robot_q)
-        self.human_motion.coasted(hum, hum_coast, leap.human_clock_s, leap.human_q)
         monitor.update_quiet(leap.min_clearance_m)
 
     def _release(self, ag: ArmMotion, block: str | None) -> None:
