@@ -54,9 +54,10 @@ class HumanMotionModel(Protocol):
     def coasted_into_dwell(
         self, hum: ArmMotion, rob: Body, now: float, clock_s: float, q: tuple[float, float]
     ) -> None:
-        """The world jumped over the end of ``coast``'s path into the dwell after it (only for
-        a model whose coasts set ``then_dwell_s``): the phase ended at world time ``now``
-        [s], then the dwell's clock [s] and the path's last point ``q`` [rad]."""
+        """The world jumped over the end of the path of the human's coast into the dwell after
+        it (asked only of a model whose coasts set ``then_dwell_s``): the phase ended, the
+        world time now ``now`` [s], then the dwell's clock [s] and the path's last point
+        ``q`` [rad]."""
 
 
 HUMAN_MOTIONS: Registry[type] = Registry("human motion model")
