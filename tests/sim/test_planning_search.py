@@ -195,22 +195,12 @@ def test_compiled_dense_checks_give_numpys_mask(compiled, arms):
 
 
 def _every_sample_ok(chk, a, b, step) -> bool:
-    """A segment's validity as first written: every sample tested (limits, then
-    :func:`dense.config_clear`, compiled)."""
-    arm, (ra, obstacles, radii, margins), lim = (
-        chk.arm.kernel_args,
-        chk.dense_args,
-        chk.dense_limits,
-    )
+    """A segment's validity as the vectorised check decides it: every sample, by the
+    checker's own ``valid_many`` (numpy)."""
     d = b - a
     count = max(1, math.ceil(max(abs(d[0]), abs(d[1])) / step))
-    for i in range(1, count + 1):
-        q0, q1 = a[0] + d[0] * (i / count), a[1] + d[1] * (i / count)
-        if not (lim[0] <= q0 <= lim[1] and lim[2] <= q1 <= lim[3]):
-            return False
-        if not dense.config_clear(*arm, ra, obstacles, radii, margins, q0, q1):
-            return False
-    return True
+    f = np.arange(1, count + 1) / count
+    return bool(np.all(chk.valid_many(np.stack([a[0] + d[0] * f, a[1] + d[1] * f], -1))))
 
 
 def test_skipping_proven_samples_keeps_every_verdict(compiled, arms):

@@ -21,38 +21,12 @@ import math
 from sharedtable import kernels
 
 
-def config_clear(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1) -> bool:
-    """Is the arm ``(bx, by, h, l1, l2)`` [m, rad] with capsule radius ``ra`` [m] at
-    ``(q0, q1)`` [rad] clear of each obstacle ``obstacles[c]`` ((5, 2): its two links as
-    :func:`~sharedtable.geometry.segment_distance_to_links` takes them) by ``margins[c]`` [m],
-    the obstacle's radius being ``radii[c]`` [m]?"""
-    a1 = h + q0
-    a2 = a1 + q1
-    ex = bx + l1 * math.cos(a1)
-    ey = by + l1 * math.sin(a1)
-    hx = ex + l2 * math.cos(a2)
-    hy = ey + l2 * math.sin(a2)
-    u1x, u1y = ex - bx, ey - by
-    u2x, u2y = hx - ex, hy - ey
-    s1 = u1x * u1x + u1y * u1y
-    s2 = u2x * u2x + u2y * u2y
-    for c in range(len(margins)):
-        o = obstacles[c]
-        d = _to_links(bx, by, u1x, u1y, s1, o)
-        x = _to_links(ex, ey, u2x, u2y, s2, o)
-        if x < d:  # numpy.minimum of the two links' distances (no NaN here)
-            d = x
-        if not d - ra - radii[c] >= margins[c]:
-            return False
-    return True
-
-
 def clearance_to(arm, ra, obstacle, radius, q0, q1) -> float:
     """[m] The clearance of the arm ``arm`` (its five floats) with capsule radius ``ra`` [m]
     at ``(q0, q1)`` [rad] to one obstacle (``obstacle`` (5, 2) and ``radius`` [m], as
-    :func:`config_clear` takes them): :meth:`ArmObstacleChecker.clearance
+    :func:`config_slack` takes them): :meth:`ArmObstacleChecker.clearance
     <sharedtable.sim.planning.collision.ArmObstacleChecker.clearance>` of one configuration,
-    its floats (the arithmetic of :func:`config_clear`)."""
+    its floats (the arithmetic of :func:`config_slack`)."""
     bx, by, h, l1, l2 = arm
     px, py, u1x, u1y, s1, ex, ey, u2x, u2y, s2 = kernels.arm_links(bx, by, h, l1, l2, q0, q1)
     d = _to_links(px, py, u1x, u1y, s1, obstacle)
@@ -72,23 +46,17 @@ def _to_links(px, py, ux, uy, ua, o) -> float:
 
 
 def config_slack(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1) -> float:
-    """:func:`config_clear` with its slack: ``-inf`` where that says not clear, else the least
-    over the obstacles of ``d - ra - radii[c] - margins[c]`` [m] (>= 0), ``d`` the
-    distance [m] :func:`config_clear` compares (the same floats and verdict)."""
-    a1 = h + q0
-    a2 = a1 + q1
-    ex = bx + l1 * math.cos(a1)
-    ey = by + l1 * math.sin(a1)
-    hx = ex + l2 * math.cos(a2)
-    hy = ey + l2 * math.sin(a2)
-    u1x, u1y = ex - bx, ey - by
-    u2x, u2y = hx - ex, hy - ey
-    s1 = u1x * u1x + u1y * u1y
-    s2 = u2x * u2x + u2y * u2y
+    """Is the arm ``(bx, by, h, l1, l2)`` [m, rad] with capsule radius ``ra`` [m] at
+    ``(q0, q1)`` [rad] clear of each obstacle ``obstacles[c]`` ((5, 2): its two links as
+    :func:`~sharedtable.geometry.segment_distance_to_links` takes them) by ``margins[c]`` [m],
+    the obstacle's radius being ``radii[c]`` [m]? ``-inf`` where not, else its slack: the
+    least over the obstacles of ``d - ra - radii[c] - margins[c]`` [m] (>= 0; ``d`` the
+    distance the vectorised check compares, its floats)."""
+    px, py, u1x, u1y, s1, ex, ey, u2x, u2y, s2 = kernels.arm_links(bx, by, h, l1, l2, q0, q1)
     least = math.inf
     for c in range(len(margins)):
         o = obstacles[c]
-        d = _to_links(bx, by, u1x, u1y, s1, o)
+        d = _to_links(px, py, u1x, u1y, s1, o)
         x = _to_links(ex, ey, u2x, u2y, s2, o)
         if x < d:  # numpy.minimum of the two links' distances (no NaN here)
             d = x
@@ -116,7 +84,7 @@ def segment_ok(arm, ra, obstacles, radii, margins, lim, a0, a1, b0, b1, step) ->
     ``reach = ((l1 + l2)|d0| + l2|d1|) / count`` [m] (``d`` the segment's joint change), so a
     sample ``k`` samples after one of slack ``s`` [m] is clear while ``s - k reach`` exceeds
     :data:`_SURE_M` (with :data:`_REACH_MARGIN` on ``reach``). The verdict is the one of
-    testing every sample (:func:`config_clear`), the same floats where a sample is
+    testing every sample (:func:`config_slack`), the same floats where a sample is
     computed; only fewer are."""
     bx, by, h, l1, l2 = arm
     d0, d1 = b0 - a0, b1 - a1
@@ -144,7 +112,7 @@ def segments_valid(arm, ra, obstacles, radii, margins, lim, a, b, step, out) -> 
     checked at ``count = max(1, ceil(span / step))`` samples after each start (``span`` the
     max-norm length): ``arm`` the arm's five floats
     (:attr:`~sharedtable.geometry.ArmGeometry.kernel_args`), ``lim`` the joint limits widened
-    by 1e-12 rad (q1 low, high, q2 low, high), the rest as :func:`config_clear` takes them."""
+    by 1e-12 rad (q1 low, high, q2 low, high), the rest as :func:`config_slack` takes them."""
     for k in range(a.shape[0]):
         out[k] = segment_ok(arm, ra, obstacles, radii, margins, lim, a[k, 0], a[k, 1], b[k, 0],
                             b[k, 1], step)  # fmt: skip
@@ -264,7 +232,6 @@ def visible_nodes(arm, limits, obstacles, q0, q1, s_q, nodes, bound, step, insid
 kernels.register(
     globals(),
     (
-        "config_clear",
         "config_slack",
         "clearance_to",
         "_to_links",
