@@ -93,6 +93,7 @@ class ArmObstacleChecker:
         self._twins: dict[float, ArmObstacleChecker] = {}
 
     _CLEARANCES_KEPT = 64  # scalar clearances remembered per obstacle pose at most
+    _TWINS_KEPT = 64  # twins by margin remembered per checker at most
 
     @property
     def key(self) -> tuple[Constraint, ...]:
@@ -166,7 +167,7 @@ class ArmObstacleChecker:
         if twin is None:
             twin = ArmObstacleChecker(self.arm, self.other, self.q_other, margin)
             twin._clearances = self._clearances
-            if len(self._twins) < self._CLEARANCES_KEPT:
+            if len(self._twins) < self._TWINS_KEPT:
                 self._twins[margin] = twin
         return twin
 
