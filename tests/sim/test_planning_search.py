@@ -516,3 +516,52 @@ def test_compiled_straight_query_gives_the_checkers_answers(compiled, arms):
         res = planner._plan(a, b, c)
         assert res.status == want.status
         assert (res.path is None and want.path is None) or res.path.tobytes() == want.path.tobytes()
+
+
+def test_first_path_answers_as_plan_of_each_goal_in_turn(compiled, arms):
+    """``first_path`` (compiled: blocked and straight goals answered by the kernel alone,
+    without the cache) gives the answer of ``plan`` of each goal in turn, the first success
+    or the last failure, on seeded queries of both arms with one to four goals: the same
+    status and path, read-only; and with the cache cleared, the answers do not depend on
+    what was cached before."""
+    g, robot, human = arms
+    rng = np.random.default_rng(41)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    planner = ExactGridPlanner()
+    cases = []
+    for k in range(160):
+        if k % 2:
+            chk = AllOf([ArmObstacleChecker(robot, human, _random_q(human, rng), 0.02), rest])
+        else:
+            chk = ArmObstacleChecker(human, robot, _random_q(robot, rng), 0.0)
+        start = _random_q(chk.arm, rng)
+        goals = [
+            start + rng.normal(size=2) * 0.3 if rng.random() < 0.5 else _random_q(chk.arm, rng)
+            for _ in range(1 + k % 4)
+        ]
+        cases.append((start, goals, chk.relaxed_for(start)))
+
+    def in_turn(start, goals, chk):
+        res = None
+        for goal in goals:
+            res = planner.plan(start, goal, chk)
+            if res.ok:
+                break
+        return res
+
+    clear_caches()
+    want = [in_turn(*case) for case in cases]
+    clear_caches()
+    got = [planner.first_path(*case) for case in cases]
+    for w, r in zip(want, got, strict=True):
+        assert r.status == w.status
+        assert (r.path is None and w.path is None) or r.path.tobytes() == w.path.tobytes()
+        assert r.path is None or not r.path.flags.writeable
+    statuses = {w.status for w in want}
+    assert statuses == {"straight", "solved", "goal-blocked", "no-path"}  # every answer
+    compiled._LOADED["compiled"] = False
+    try:
+        interpreted = [planner.first_path(*case) for case in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    assert [r.status for r in interpreted] == [w.status for w in want]
