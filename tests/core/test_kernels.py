@@ -156,15 +156,12 @@ from sharedtable.sim.planning.exact import ExactGridPlanner
 from sharedtable.sim.world import simulate_episode
 
 paths = hashlib.sha256()
-first_path = ExactGridPlanner.first_path
-def recorded(self, start, goals, checker, rng=None):
-    r = first_path(self, start, goals, checker, rng)
-    if r is None:  # no goals
-        paths.update(b"none")
-    else:
-        paths.update(r.status.encode() + (b"" if r.path is None else r.path.tobytes()))
+plan = ExactGridPlanner.plan
+def recorded(self, start, goal, checker, rng=None):
+    r = plan(self, start, goal, checker, rng)
+    paths.update(r.status.encode() + (b"" if r.path is None else r.path.tobytes()))
     return r
-ExactGridPlanner.first_path = recorded
+ExactGridPlanner.plan = recorded
 kernels.load()  # compiles unless SHAREDTABLE_JIT=0
 out = {}
 for lay, robot, human, seed in [("hard", "task-oriented", "closest", 6),
@@ -190,8 +187,7 @@ def _episodes(jit: str) -> dict:
 
 def test_episodes_are_the_same_compiled_and_interpreted(compiled):
     """Seeded episodes (a solved detour, the supportive robot with the stochastic human, a
-    random layout) give the same metrics and every planner answer (of ``first_path``: the
-    simulator's queries) the same bytes."""
+    random layout) give the same metrics and every planner answer the same bytes."""
     fast, slow = _episodes("1"), _episodes("0")
     assert fast["compiled"] and not slow["compiled"]
     assert fast["metrics"] == slow["metrics"]

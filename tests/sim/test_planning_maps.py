@@ -461,8 +461,7 @@ def test_planner_answers_a_split_query_without_building_its_map(arms):
 
 
 def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layouts, monkeypatch):
-    """Every query that seeded hard episodes (both robots, the stochastic human) plan in full
-    (``plan``: past ``first_path``'s blocked-goal and straight-line answers) gets
+    """Every planning query of seeded hard episodes (both robots, the stochastic human) gets
     the same status and the same path, bit for bit, whether the row test answers it or the
     map does (the row test switched off), and the row test answers most of the no-paths."""
     from sharedtable.sim.planning import exact

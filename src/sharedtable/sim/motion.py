@@ -207,21 +207,14 @@ class MotionPlanner:
         return rest_goals(ag.arm, ag.rest, ag.q)
 
     def first_path(self, start, goals, checker):
-        """The first goal's successful plan, or the last failure (None without goals): the
-        planner's own ``first_path`` where it has one (the same answers as its ``plan`` of
-        each goal in turn, sooner: :meth:`ExactGridPlanner.first_path
-        <sharedtable.sim.planning.exact.ExactGridPlanner.first_path>`)."""
+        """The first goal's successful plan, or the last failure (None without goals)."""
         t0 = time.perf_counter()
+        res = None
         start = np.array(start)  # one array for every goal (the planners do not change it)
-        first = getattr(self.planner, "first_path", None)
-        if first is not None:
-            res = first(start, goals, checker, self.rng)
-        else:
-            res = None
-            for goal in goals:
-                res = self.planner.plan(start, goal, checker, self.rng)
-                if res.ok:
-                    break
+        for goal in goals:
+            res = self.planner.plan(start, goal, checker, self.rng)
+            if res.ok:
+                break
         self.planning_time_s += time.perf_counter() - t0
         return res
 

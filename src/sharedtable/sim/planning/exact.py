@@ -164,41 +164,6 @@ class ExactGridPlanner:
         res = _RESULTS.get(key, lambda: self._plan_readonly(start, goal, checker))
         return PlanResult(res.path, res.status, time.perf_counter() - t0)
 
-    def first_path(self, start, goals, checker: StateChecker, rng=None) -> PlanResult | None:
-        """The first of ``goals`` that :meth:`plan` solves, with its answer, else the last
-        goal's failure (None without goals): :meth:`plan` of each goal in turn, the same
-        answers. Compiled, a goal that is blocked, or in a straight line, is answered by
-        :func:`straight_query` alone, without building a key or consulting the cache (most
-        queries: 69 of every 121 in ``hard`` task-oriented episodes with the stochastic human,
-        seeds 0-31); only the others are planned (and cached)."""
-        if not kernels.compiled():
-            res = None
-            for goal in goals:
-                res = self.plan(start, goal, checker, rng)
-                if res.ok:
-                    break
-            return res
-        t0 = time.perf_counter()
-        start = np.asarray(start, dtype=float)
-        s0, s1 = start.tolist()
-        ends = (checker.arm.kernel_args, checker.kernel_limits, checker.kernel_obstacles)
-        res = None
-        for goal in goals:
-            goal = np.asarray(goal, dtype=float)
-            g0, g1 = goal.tolist()
-            status = straight_query(*ends, s0, s1, g0, g1, self.step)
-            if status == _GOAL_BLOCKED:
-                res = PlanResult(None, "goal-blocked", time.perf_counter() - t0)
-                continue
-            if status == _STRAIGHT:
-                path = np.array([start, goal])
-                path.flags.writeable = False  # as every answer of :meth:`plan`
-                return PlanResult(path, "straight", time.perf_counter() - t0)
-            res = self.plan(start, goal, checker, rng)
-            if res.ok:
-                break
-        return res
-
     def _plan_readonly(self, start, goal, checker) -> PlanResult:
         """:meth:`_plan`'s answer with its path made read-only: the cached path itself is
         handed out on every hit (nothing copies it), so no caller can change it."""
