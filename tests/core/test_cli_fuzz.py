@@ -22,6 +22,7 @@ import hashlib
 import io
 import os
 import stat
+import warnings
 from pathlib import Path
 
 import pytest
@@ -372,10 +373,17 @@ def _snapshot(root: Path) -> str:
 def _check(argv: list[str], root: Path) -> None:
     before = _snapshot(root)
     err = io.StringIO()
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+    with (
+        contextlib.redirect_stderr(err),
+        contextlib.redirect_stdout(io.StringIO()),
+        warnings.catch_warnings(record=True) as warned,
+    ):
+        warnings.simplefilter("always")
         code = run(argv)
     text = err.getvalue()
     assert code == 2, (argv, code, text[:300])
+    # a warning would reach the user's terminal beside the error (pytest captures it here)
+    assert not warned, (argv, [str(w.message) for w in warned])
     assert text.startswith("error:") and len(text.strip().splitlines()) == 1, (argv, text[:300])
     assert len(text) <= 1100, text[:300]  # an echoed value is cut
     assert "Traceback" not in text

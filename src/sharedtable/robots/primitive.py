@@ -160,11 +160,12 @@ class PrimitivePlanner:
             SharedTableError: unreachable within the joint limits.
         """
         pose = self.tool_pose_base(point_m)
-        sols = self.ur5.ik(pose, verify=False)
+        with np.errstate(over="ignore", invalid="ignore"):  # a point far off: no solution
+            sols = self.ur5.ik(pose, verify=False)
         if not sols:
+            xyz = ", ".join(f"{v:.3f}" if abs(v) < 1e6 else f"{v:.3g}" for v in point_m[:3])
             raise SharedTableError(
-                f"table point ({point_m[0]:.3f}, {point_m[1]:.3f}, {point_m[2]:.3f}) m is out of "
-                "the UR5's reach at this placement"
+                f"table point ({xyz}) m is out of the UR5's reach at this placement"
             )
         if reference is None:
             best = wrap(
