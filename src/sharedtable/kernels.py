@@ -8,7 +8,7 @@ both (tested on random inputs, ``tests/core/test_kernels.py``). So a result neve
 whether the extra is installed; only the speed does.
 
 Compiling pays only where a process runs many episodes: after the one-time compilation
-(cached on disk), each process pays about 0.9 s to import numba and set up its compiler. So
+(cached on disk), each process pays about 0.5 s to import numba and set up its compiler. So
 :func:`load` is called where it pays: by the experiment runner in a worker that runs at least
 :data:`MIN_RUNS_PER_PROCESS` runs, by ``bench_sim.py`` and ``bench_kernels.py``, and in every
 world with ``SHAREDTABLE_JIT=1`` (:func:`requested`); ``SHAREDTABLE_JIT=0`` keeps the kernels
@@ -456,9 +456,11 @@ def requested() -> bool:
 
 
 # Runs per process from which the experiment runner compiles the kernels: compiling costs a
-# process about 0.9 s (after the one-time compilation) and saves about 8 ms per run of the
-# paper's experiment (docs/simulation.md, *Compiled kernels*).
-MIN_RUNS_PER_PROCESS = 100
+# process about 0.5 s (after the one-time compilation) and saves about 21 ms per run of the
+# paper's experiment with the stochastic human, 11 ms with the closest-first one, so it pays
+# from about 26 and 48 runs (``benchmarks/bench_kernels.py [--human closest]``;
+# docs/simulation.md, *Compiled kernels*).
+MIN_RUNS_PER_PROCESS = 50
 
 
 def compiled() -> bool:
