@@ -162,6 +162,20 @@ def test_the_dry_run_writes_its_command_sequence_and_measures_no_robot_time(caps
     assert out["all_placed"] and out["contentions"] == 1
     assert out["robot_time_s"] is None and out["live"]["robot_time_measured"] is False
     assert out["collisions"] == 0 and out["live"]["true_collisions"] == 0
+    floats = list(_floats(out))
+    assert len(floats) > 10 and all(round(v, 9) == v for v in floats)  # rounded, as every JSON
+
+
+def _floats(obj):
+    """Every float in a JSON value."""
+    if isinstance(obj, float):
+        yield obj
+    elif isinstance(obj, dict):
+        for v in obj.values():
+            yield from _floats(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _floats(v)
 
 
 @pytest.fixture()

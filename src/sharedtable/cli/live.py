@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +34,7 @@ from sharedtable.cli.options import (
     registry,
 )
 from sharedtable.errors import SharedTableError
-from sharedtable.outputs import output_file
+from sharedtable.outputs import output_file, to_json
 
 
 def _backend_help() -> str:
@@ -434,7 +433,7 @@ def _report(episode, rig, params: dict, slot, as_json: bool) -> None:
 
 def _print(out: dict, as_json: bool) -> None:
     if as_json:
-        typer.echo(json.dumps(out))
+        typer.echo(to_json(out))  # floats rounded as every command's JSON (docs/metrics.md)
         return
     from sharedtable.live.summary import summary_lines
 
