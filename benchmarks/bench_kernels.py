@@ -1,6 +1,6 @@
 """Compiled against interpreted kernels (:mod:`sharedtable.kernels`), side by side in one
 process, on the paper's experiment: what compiling saves per episode, and so from how many
-runs per process it pays for its set-up (about 0.9 s: importing numba and setting up its
+runs per process it pays for its set-up (about 0.5 s: importing numba and setting up its
 compiler; the one-time compilation is not counted, it is cached on disk).
 
 Run: ``python benchmarks/bench_kernels.py [--blocks 10] [--seeds 10] [--human closest]``
