@@ -46,12 +46,12 @@ def _to_links(px, py, ux, uy, ua, o) -> float:
 
 
 def config_slack(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1) -> float:
-    """Is the arm ``(bx, by, h, l1, l2)`` [m, rad] with capsule radius ``ra`` [m] at
-    ``(q0, q1)`` [rad] clear of each obstacle ``obstacles[c]`` ((5, 2): its two links as
-    :func:`~sharedtable.geometry.segment_distance_to_links` takes them) by ``margins[c]`` [m],
-    the obstacle's radius being ``radii[c]`` [m]? ``-inf`` where not, else its slack: the
-    least over the obstacles of ``d - ra - radii[c] - margins[c]`` [m] (>= 0; ``d`` the
-    distance the vectorised check compares, its floats)."""
+    """The slack [m] of the arm ``(bx, by, h, l1, l2)`` [m, rad] with capsule radius ``ra``
+    [m] at ``(q0, q1)`` [rad] against each obstacle ``obstacles[c]`` ((5, 2): its two links as
+    :func:`~sharedtable.geometry.segment_distance_to_links` takes them, its radius
+    ``radii[c]`` [m]) and margin ``margins[c]`` [m]: the least over the obstacles of
+    ``d - ra - radii[c] - margins[c]`` (>= 0; ``d`` the distance the vectorised check
+    compares, its floats), or ``-inf`` where some obstacle is not cleared by its margin."""
     px, py, u1x, u1y, s1, ex, ey, u2x, u2y, s2 = kernels.arm_links(bx, by, h, l1, l2, q0, q1)
     least = math.inf
     for c in range(len(margins)):
