@@ -65,10 +65,7 @@ def no_bans(nn: int) -> np.ndarray:
     """A zeroed ban mask (``nn``,) int64 for one query's searches (:func:`grid_astar`'s
     ``banned``): the same array on every call of a thread for a size, zeroed again (a query's
     bans end with it)."""
-    kept = _WORK.__dict__
-    banned = kept.get(("bans", nn))
-    if banned is None:
-        banned = kept[("bans", nn)] = np.empty(nn, dtype=np.int64)
+    banned = _kept(("bans", nn), lambda: np.empty(nn, dtype=np.int64))
     banned.fill(0)
     return banned
 
@@ -97,12 +94,9 @@ def work_space(free, arrays: bool) -> tuple:
     an episode)."""
     nn = len(free)
     if arrays:
-        kept = _WORK.__dict__
-        work = kept.get(nn)
-        if work is None:
-            work = kept[nn] = (np.empty(nn + 2), np.empty(nn + 2, dtype=np.int64),
-                               np.empty(nn + 2, dtype=np.bool_), np.empty(nn, dtype=np.bool_),
-                               np.empty(nn))  # fmt: skip
+        work = _kept(nn, lambda: (np.empty(nn + 2), np.empty(nn + 2, dtype=np.int64),
+                                  np.empty(nn + 2, dtype=np.bool_), np.empty(nn, dtype=np.bool_),
+                                  np.empty(nn)))  # fmt: skip
         g, pred, closed, shut, to_goal = work
         g.fill(math.inf)
         pred.fill(-1)
@@ -114,7 +108,16 @@ def work_space(free, arrays: bool) -> tuple:
             [not f for f in free], [math.inf] * nn)  # fmt: skip
 
 
-_WORK = threading.local()  # per thread, by grid size: the arrays of :func:`work_space`
+_WORK = threading.local()  # per thread, by grid size: the arrays of :func:`work_space`, the bans
+
+
+def _kept(key, make):
+    """This thread's kept value under ``key`` (``make()`` on first use)."""
+    kept = _WORK.__dict__
+    value = kept.get(key)
+    if value is None:
+        value = kept[key] = make()
+    return value
 
 
 def grid_astar(n, ax0, ax1, free, banned, moves, lengths, starts, start_w, goals, goal_w, goal0,
