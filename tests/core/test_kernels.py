@@ -152,16 +152,16 @@ EPISODES = r"""
 import hashlib, json, sys
 from sharedtable import kernels
 from sharedtable.layout import load_layout
-from sharedtable.sim.planning.exact import ExactGridPlanner
+from sharedtable.sim.motion import MotionPlanner
 from sharedtable.sim.world import simulate_episode
 
 paths = hashlib.sha256()
-plan = ExactGridPlanner.plan
-def recorded(self, start, goal, checker, rng=None):
-    r = plan(self, start, goal, checker, rng)
-    paths.update(r.status.encode() + (b"" if r.path is None else r.path.tobytes()))
-    return r
-ExactGridPlanner.plan = recorded
+plan = MotionPlanner.path_around
+def recorded(self, *args):
+    path, margin = plan(self, *args)
+    paths.update(repr(margin).encode() + (b"-" if path is None else path.tobytes()))
+    return path, margin
+MotionPlanner.path_around = recorded
 kernels.load()  # compiles unless SHAREDTABLE_JIT=0
 out = {}
 for lay, robot, human, seed in [("hard", "task-oriented", "closest", 6),
@@ -187,7 +187,8 @@ def _episodes(jit: str) -> dict:
 
 def test_episodes_are_the_same_compiled_and_interpreted(compiled):
     """Seeded episodes (a solved detour, the supportive robot with the stochastic human, a
-    random layout) give the same metrics and every planner answer the same bytes."""
+    random layout) give the same metrics and every planning query's answer (its path and its
+    relaxed margin) the same bytes."""
     fast, slow = _episodes("1"), _episodes("0")
     assert fast["compiled"] and not slow["compiled"]
     assert fast["metrics"] == slow["metrics"]

@@ -168,15 +168,14 @@ class BackOffHuman:
 
     def _retreat(self, hum: ArmMotion, rob: Body, blocked: bool) -> Trajectory:
         """The retreat path from where the human stands (and its floor, ``backoff_floor``)."""
-        checker = rob.checker_for(hum.arm, 0.0).relaxed_for(np.array(hum.q))
         # A retreat ends where the robot may resume: rest poses not clear of the robot by the
         # release clearance are no use (the robot would stay stopped by a resting human).
         clear = self.motion.release_m
         goals = [g for g in self.motion.rest_goals(hum) if rob.clearance_to(hum.arm, g) > clear]
-        res = self.motion.first_path(hum.q, goals, checker)
-        self.backoff_floor = checker.margin  # the path keeps at least this clearance
-        if res is not None and res.ok:
-            home = Trajectory(res.path, hum.speed)
+        # The path keeps at least the floor: no margin, relaxed for the start.
+        path, self.backoff_floor = self.motion.path_around(hum, rob, goals, 0.0)
+        if path is not None:
+            home = Trajectory(path, hum.speed)
             # The planner checks a path at samples, the step rule every step: a path home that
             # grazes the robot between samples may be one the human cannot follow. Against a
             # stopped robot, planning again would give that path again, forever.

@@ -19,6 +19,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from sharedtable import kernels
 from sharedtable.actions import IDLE, Action
 from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry, arm_clearance
@@ -31,6 +32,7 @@ from sharedtable.sim.planning.collision import (
     all_of,
     obstacle_checker,
 )
+from sharedtable.sim.planning.quick import NO_GOAL, STRAIGHT
 from sharedtable.sim.trajectory import Trajectory
 
 
@@ -176,13 +178,22 @@ class MotionPlanner:
         self.rng = rng
         self.replans = 0
         self.planning_time_s = 0.0  # [s] wall-clock time spent planning
+        # The planner's answers without a search, in one call per query, if it has them
+        # (the exact planner: :mod:`~sharedtable.sim.planning.quick`).
+        quick = getattr(planner, "quick_answers", None)
+        self.quick = quick() if quick is not None else None
 
     def checker(self, ag: ArmMotion, other: Body):
         """The obstacle constraint of ``ag``'s next motion (``other``: the body it avoids; the
         robot's is always the human arm)."""
-        margin = self.config.planning_margin_for(ag.owner is Owner.ROBOT)
+        robot = ag.owner is Owner.ROBOT  # never plan into a stop against the human at rest
+        return self._constraint(ag, other, self.config.planning_margin_for(robot), robot)
+
+    def _constraint(self, ag: ArmMotion, other: Body, margin: float, keep_out: bool):
+        """``ag`` clear of ``other`` by ``margin`` [m] (and, with ``keep_out``, of ``other``'s
+        rest pose: :meth:`keep_out`), relaxed for ``ag``'s start."""
         checker = other.checker_for(ag.arm, margin)
-        if ag.owner is Owner.ROBOT:  # never plan into a stop against the human at rest
+        if keep_out:
             checker = all_of([checker, self.keep_out(ag, other)])
         return checker.relaxed_for(ag.q)
 
@@ -225,14 +236,45 @@ class MotionPlanner:
         ag.traj = None
         ag.retry_at = retry_at_s
 
+    def path_around(
+        self, ag: ArmMotion, other: Body, goals, margin: float, keep_out: bool = False
+    ) -> tuple[np.ndarray | None, float]:
+        """The path of :meth:`first_path` from ``ag``'s configuration to the first of
+        ``goals`` it reaches clear of ``other`` by ``margin`` [m] (and, with ``keep_out``, of
+        ``other``'s rest pose), None if none; and the margin relaxed for the start [m].
+
+        Against a planar arm, with the kernels compiled and a planner that has them, the
+        answers that need no search come from one call
+        (:class:`~sharedtable.sim.planning.quick.QuickAnswers`: the same answers); only a
+        goal that needs the search, and the goals after it, go through the checkers."""
+        quick = self.quick
+        if quick is not None and goals and isinstance(other, ArmMotion) and kernels.compiled():
+            t0 = time.perf_counter()
+            keep_q = other.rest if keep_out else None
+            kind, first, relaxed = quick.first(
+                ag.arm, ag.q, other.arm, other.q, margin, np.array(goals), keep_q,
+                self.release_m + 0.005,
+            )  # fmt: skip
+            self.planning_time_s += time.perf_counter() - t0
+            if kind == STRAIGHT:
+                return np.array([ag.q, goals[first]]), relaxed
+            if kind == NO_GOAL:
+                return None, relaxed
+            goals = goals[first:]
+        checker = self._constraint(ag, other, margin, keep_out)
+        res = self.first_path(ag.q, goals, checker)
+        return (res.path if res is not None and res.ok else None), checker.margin
+
     def plan_phase(self, ag: ArmMotion, other: Body, now: float) -> bool:
         """Plan ``ag``'s current moving phase; on failure schedule a retry at ``now`` +
         ``replan_wait_s``."""
-        res = self.first_path(ag.q, self.goal_configs(ag), self.checker(ag, other))
-        if res is None or not res.ok:
+        robot = ag.owner is Owner.ROBOT  # never plan into a stop against the human at rest
+        margin = self.config.planning_margin_for(robot)
+        path, _ = self.path_around(ag, other, self.goal_configs(ag), margin, robot)
+        if path is None:
             self.failed(ag, now + self.config.replan_wait_s)
             return False
-        ag.traj = Trajectory(res.path, ag.speed)
+        ag.traj = Trajectory(path, ag.speed)
         ag.clock = 0.0
         ag.retry_at = -1.0
         return True

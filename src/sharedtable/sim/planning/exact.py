@@ -35,6 +35,7 @@ from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import StateChecker, segment_valid
 from sharedtable.sim.planning.grid import ConfigGrid, config_grid
 from sharedtable.sim.planning.maps import GridMap, checker_rows_apart, grid_map, has_grid_map
+from sharedtable.sim.planning.quick import QuickAnswers
 from sharedtable.sim.planning.search import move_table
 
 
@@ -154,6 +155,11 @@ class ExactGridPlanner:
         self.step = step
         self.relax_passes = relax_passes
         self.refine_rounds = refine_rounds
+
+    def quick_answers(self) -> QuickAnswers:
+        """This planner's answers that need no search, in one call per phase query
+        (:mod:`~sharedtable.sim.planning.quick`: the same answers)."""
+        return QuickAnswers(self.grid, self.step)
 
     def plan(self, start, goal, checker: StateChecker, rng=None) -> PlanResult:
         t0 = time.perf_counter()
