@@ -78,19 +78,24 @@ def phase_goals(arm: ArmGeometry, xy: np.ndarray, q_now: tuple[float, float]) ->
 
     The goals are read-only arrays, remembered per ``(arm, xy, q_now)``: an arm that waits
     for a blocked motion asks for the same goals again on every retry."""
-    x, y = float(xy[0]), float(xy[1])
+    return list(phase_goal_rows(arm, float(xy[0]), float(xy[1]), q_now))
+
+
+def phase_goal_rows(arm: ArmGeometry, x: float, y: float, q_now: tuple[float, float]) -> np.ndarray:
+    """:func:`phase_goals` of the hand position ``(x, y)`` [m] as one read-only (k, 2) array
+    [rad], a goal per row (the planners' input), remembered likewise."""
     key = (arm, x, y, float(q_now[0]), float(q_now[1]))
-    return list(_GOALS.get(key, lambda: _readonly(_phase_goals(arm, x, y, q_now))))
+    return _GOALS.get(key, lambda: _readonly(_phase_goals(arm, x, y, q_now)))
 
 
 # phase_goals' answers (a planning cache: cleared with the others, counted by cache_stats)
-_GOALS: LruCache[tuple[np.ndarray, ...]] = LruCache("phase goals", 4096)
+_GOALS: LruCache[np.ndarray] = LruCache("phase goals", 4096)
 
 
-def _readonly(goals: list[np.ndarray]) -> tuple[np.ndarray, ...]:
-    for g in goals:
-        g.flags.writeable = False
-    return tuple(goals)
+def _readonly(goals: list[np.ndarray]) -> np.ndarray:
+    rows = np.array(goals, dtype=float).reshape(len(goals), 2)
+    rows.flags.writeable = False
+    return rows
 
 
 def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now) -> list[np.ndarray]:

@@ -25,7 +25,7 @@ from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry, arm_clearance
 from sharedtable.policies.timing import HumanTiming
 from sharedtable.sim.config import SimConfig
-from sharedtable.sim.goals import phase_goals, rest_goals
+from sharedtable.sim.goals import phase_goal_rows, rest_goals
 from sharedtable.sim.planning.collision import (
     ArmObstacleChecker,
     StateChecker,
@@ -146,6 +146,14 @@ class Coast(NamedTuple):
 STILL = Coast()  # an arm that does nothing over the coming steps (waiting, or held by safety)
 
 
+@functools.lru_cache(maxsize=64)
+def _rest_goal(rest: tuple[float, float]) -> np.ndarray:
+    """A retract's one goal: the rest configuration [rad], as a read-only (1, 2) row."""
+    goal = np.array([rest], dtype=float)
+    goal.flags.writeable = False
+    return goal
+
+
 class MotionPlanner:
     """Plans each moving phase of either arm around the other (one planner, one stream).
 
@@ -182,6 +190,7 @@ class MotionPlanner:
         # (the exact planner: :mod:`~sharedtable.sim.planning.quick`).
         quick = getattr(planner, "quick_answers", None)
         self.quick = quick() if quick is not None else None
+        self._centres: dict = {}  # [m] the cells' and slots' centres asked for (_hand_xy)
 
     def checker(self, ag: ArmMotion, other: Body):
         """The obstacle constraint of ``ag``'s next motion (``other``: the body it avoids; the
@@ -203,13 +212,21 @@ class MotionPlanner:
         pure function of its key)."""
         return obstacle_checker(ag.arm, other.arm, other.rest, self.release_m + 0.005)
 
-    def goal_configs(self, ag: ArmMotion) -> list[np.ndarray]:
-        """IK goals for the agent's current phase, preferred branch first
-        (:func:`~sharedtable.sim.goals.phase_goals`)."""
+    def goal_configs(self, ag: ArmMotion) -> np.ndarray:
+        """IK goals for the agent's current phase, preferred branch first, one per row (k, 2)
+        [rad] (:func:`~sharedtable.sim.goals.phase_goals`; read-only)."""
         if ag.phase is Phase.RETRACT:
-            return [np.array(ag.rest)]
+            return _rest_goal(ag.rest)
         loc = ag.action.source if ag.phase is Phase.REACH else ag.action.target
-        return phase_goals(ag.arm, self.geometry.location_xy(loc), ag.q)
+        x, y = self._hand_xy(loc)
+        return phase_goal_rows(ag.arm, x, y, ag.q)
+
+    def _hand_xy(self, loc) -> tuple[float, float]:
+        """[m] the centre of a cell or slot (:meth:`TableGeometry.location_xy`), remembered."""
+        xy = self._centres.get(loc)
+        if xy is None:
+            xy = self._centres[loc] = tuple(map(float, self.geometry.location_xy(loc)))
+        return xy
 
     def rest_goals(self, ag: ArmMotion) -> list[np.ndarray]:
         """Rest = the rest *hand position*, on whichever elbow branch (and winding) is nearest
@@ -248,12 +265,12 @@ class MotionPlanner:
         (:class:`~sharedtable.sim.planning.quick.QuickAnswers`: the same answers); only a
         goal that needs the search, and the goals after it, go through the checkers."""
         quick = self.quick
-        if quick is not None and goals and isinstance(other, ArmMotion) and kernels.compiled():
+        if quick is not None and len(goals) and isinstance(other, ArmMotion) and kernels.compiled():
             t0 = time.perf_counter()
             keep_q = other.rest if keep_out else None
             kind, first, relaxed = quick.first(
-                ag.arm, ag.q, other.arm, other.q, margin, np.array(goals), keep_q,
-                self.release_m + 0.005,
+                ag.arm, ag.q, other.arm, other.q, margin, np.asarray(goals, dtype=float),
+                keep_q, self.release_m + 0.005,
             )  # fmt: skip
             self.planning_time_s += time.perf_counter() - t0
             if kind == STRAIGHT:
