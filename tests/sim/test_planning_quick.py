@@ -101,7 +101,7 @@ def test_first_answer_follows_the_planners_rules_goal_by_goal(compiled, layouts)
         if kind == quick.SEARCH:
             assert statuses[first] in {"solved", "no-path"}
         if k < 30:
-            tables = answers._arm_tables(arm)
+            tables = quick._arm_tables(arm, N)
             keep_args = (True, *rest_q, 0.1) if keep else (False, 0.0, 0.0, 0.1)
             by_python = kernels.interpreted["first_answer"](
                 arm.kernel_args, arm.radius, tables[0], *start, other.kernel_args,
@@ -142,3 +142,36 @@ def test_episodes_get_the_same_paths_and_margins_as_through_the_checkers(compile
             for seed in range(3):
                 simulate_episode(layouts["hard"], robot, "stochastic", "exact", seed)
     assert len(compared) >= 300 and all(compared)
+
+
+def test_a_blocked_robots_retries_leapt_over_give_what_stepping_gives(compiled, layouts):
+    """Compiled, the leap runs over a blocked robot's retries that the quick answers find no
+    path for (:func:`~sharedtable.sim.leap.leap_retrying`): seeded hard episodes with the
+    stochastic human end exactly as the reference, which executes every control step, and
+    retries were leapt over."""
+    from sharedtable.sim import leap
+
+    original = leap.leap_retrying
+    leapt = []
+
+    def counted(*args):
+        out = original(*args)
+        leapt.append(out[9])
+        return out
+
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(leap, "leap_retrying", counted)
+        for robot in ("task-oriented", "supportive"):
+            for seed in range(4):
+                runs = [
+                    simulate_episode(
+                        layouts["hard"], robot, "stochastic", "exact", seed, fast_forward=fast
+                    )  # fmt: skip
+                    for fast in (False, True)
+                ]
+                (ref_world, ref), (world, fast) = runs
+                assert fast.metrics == ref.metrics
+                assert [t.to_dict(True) for t in fast.turns] == [t.to_dict(True) for t in ref.turns]
+                assert world.motion.replans == ref_world.motion.replans
+                assert world.time_s == ref_world.time_s
+    assert sum(leapt) >= 100  # retries leapt over in the 8 episodes (141 with these seeds)

@@ -6,7 +6,9 @@ keeps its command and only lowers its minima (clearance, margin), and nothing is
 *event* is whatever else a control step may do: a phase ends (but an arm's path running into
 the dwell after it, reach -> grasp or carry -> release, where nothing is planned or released:
 the coast's ``then_dwell_s``), a blocked query is retried (but
-the robot's retry of a query known to fail again, which is only counted and rescheduled), the
+the robot's retry of a query known to fail again, or found in the leap to have no path by the
+planner's answers without a search, :func:`leap_retrying`, which is only counted and
+rescheduled), the
 episode hits its time limit, the model stops or resumes the robot or a contact begins or ends,
 or a human motion model's own rule for its steps fails (:meth:`HumanMotionModel.coast`). The
 clearances in which the model is quiet are its own (:meth:`SafetyModel.quiet_band`); a model
@@ -42,6 +44,7 @@ import numpy as np
 
 from sharedtable import kernels
 from sharedtable.sim.motion import ArmMotion, Coast
+from sharedtable.sim.planning import quick
 from sharedtable.sim.trajectory import Trajectory
 
 HORIZON_STEPS = 4096  # control steps run ahead at most by one leap
@@ -80,6 +83,8 @@ def ordinary_steps(
     retry_wait_s: float = 0.0,
     robot_then_dwell_s: float | None = None,
     human_then_dwell_s: float | None = None,
+    robot_query: tuple | None = None,
+    robot_query_wait_s: float = 0.0,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -112,6 +117,14 @@ def ordinary_steps(
             <sharedtable.sim.motion.PhaseMachine.then_dwell_s>`): ordinary, the robot then
             standing at the path's last point with its clock from 0; None: an event.
         human_then_dwell_s: the same for the human's path (its coast's ``then_dwell_s``).
+        robot_query: for a blocked robot (standing, its coast's ``until_time_s`` a planning
+            retry) whose retries may not fail at once, its query with the human's
+            configuration left open (:meth:`MotionPlanner.retry_query
+            <sharedtable.sim.motion.MotionPlanner.retry_query>`): a retry step whose query
+            has no answer without a search (:data:`~sharedtable.sim.planning.quick.NO_GOAL`,
+            asked with the human where it stands after its move in that step) is ordinary,
+            rescheduling the retry ``robot_query_wait_s`` later [s]; any other retry is an
+            event. None: every such retry is an event.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -134,7 +147,7 @@ def ordinary_steps(
         known, rq_then, hq_then = last
     then = math.nan if robot_then_dwell_s is None else robot_then_dwell_s - _END_S
     h_then = math.nan if human_then_dwell_s is None else human_then_dwell_s - _END_S
-    out = kernels.leap_ahead(
+    args = (
         rarm.kernel_args, (rtraj or _NO_PATH).kernel_path(), rtraj is not None, rc.clock_s,
         r_dt, r_end, rob.q[0], rob.q[1],
         harm.kernel_args, (htraj or _NO_PATH).kernel_path(), htraj is not None, hc.clock_s,
@@ -143,9 +156,93 @@ def ordinary_steps(
         last is not None, known, rq_then[0], rq_then[1], hq_then[0], hq_then[1], min_seen_m,
         rc.until_time_s, retry_wait_s, then, h_then,
     )  # fmt: skip
+    if robot_query is None:
+        out = kernels.leap_ahead(*args)
+    else:
+        out = leap_retrying(*args, robot_query, robot_query_wait_s)
     steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at, ended, h_ended = out
     if steps == 0:
         return None
     rq = (rq1, rq2) if rtraj else rob.q
     hq = (hq1, hq2) if htraj else hum.q
     return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at, ended, h_ended)
+
+
+def leap_retrying(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
+                  h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
+                  known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait,
+                  r_then, h_then, query, query_wait):  # fmt: skip
+    """:func:`sharedtable.kernels.leap_ahead` for a blocked robot whose retries are asked of
+    the planner's answers without a search (``query``: :meth:`QuickAnswers.query
+    <sharedtable.sim.planning.quick.QuickAnswers.query>`, the human's configuration left
+    open; ``query_wait`` [s] between retries): runs of ordinary steps up to each retry
+    step; a retry whose query has no answer there (the human where its step puts it) is an
+    ordinary step too, then the run goes on. The runs are consecutive leaps, which give what
+    stepping gives: each starts with the monitor's floor lowered by the clearances seen
+    before it, as :meth:`~sharedtable.safety.SafetyModel.update_quiet` lowers it between two
+    leaps. Returns what :func:`~sharedtable.kernels.leap_ahead` returns."""
+    steps = 0
+    low = math.inf
+    retries = 0
+    h_ended = False
+    while True:
+        out = kernels.leap_ahead(
+            rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
+            h_end, hq1, hq2, radii, band, t, dt, until, horizon - steps, slack, has_last, known,
+            rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait, r_then, h_then,
+        )  # fmt: skip
+        k, t, rclock, hclock, least, rq1, rq2, x1, x2, tries, r_until, ended, h_end_now = out
+        if k:
+            steps += k
+            hq1, hq2 = x1, x2
+            has_last, known = False, math.nan  # the next run computes its first exactly
+            retries += tries
+            if least < low:
+                low = least
+                if least < min_seen:
+                    min_seen = least
+            if h_end_now:  # into the dwell after the human's path (as run_ahead goes on)
+                h_on, h_ended = False, True
+                h_end, h_then = h_then, math.nan
+            if ended:
+                return (steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until,
+                        ended, h_ended)  # fmt: skip
+        if k and not (steps < horizon and t < until and t >= r_until):
+            break  # stopped by the horizon, the time limit, or an event before the retry
+        if not k and t < r_until:
+            break  # the very next step is an event
+        # The next step retries: the human moves first, to its path's point at its clock.
+        hnext = hclock + h_dt
+        if h_on:
+            if hnext >= h_end:
+                break  # its path ends in that step: an event here
+            o1, o2 = kernels.path_at(hpath[0], hpath[1], hpath[2], hnext)
+        else:
+            o1, o2 = hq1, hq2
+        if quick.answer(query, o1, o2)[0] != quick.NO_GOAL:
+            break  # the retry plans (or searches): an event
+        out = kernels.leap_ahead(
+            rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
+            h_end, hq1, hq2, radii, band, t, dt, until, 1, slack, has_last, known, rq1_then,
+            rq2_then, hq1_then, hq2_then, min_seen, r_until, query_wait, r_then, h_then,
+        )  # fmt: skip
+        k, t, rclock, hclock, least, rq1, rq2, x1, x2, tries, r_until, ended, h_end_now = out
+        if not k:
+            break  # that step is an event for another reason
+        steps += k
+        hq1, hq2 = x1, x2
+        has_last, known = False, math.nan
+        retries += tries
+        if least < low:
+            low = least
+            if least < min_seen:
+                min_seen = least
+        if h_end_now:
+            h_on, h_ended = False, True
+            h_end, h_then = h_then, math.nan
+        if not (steps < horizon and t < until):
+            break
+    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until, False, h_ended
+
+
+kernels.register(globals(), ("leap_retrying",))

@@ -282,6 +282,23 @@ class MotionPlanner:
         res = self.first_path(ag.q, goals, checker)
         return (res.path if res is not None and res.ok else None), checker.margin
 
+    def retry_query(self, ag: ArmMotion, other: Body) -> tuple | None:
+        """``ag``'s phase query with ``other``'s configuration left open, as the leap asks it
+        at each retry of a blocked phase (:meth:`QuickAnswers.query
+        <sharedtable.sim.planning.quick.QuickAnswers.query>`, the arguments of
+        :meth:`plan_phase`'s first call); None where :meth:`path_around` would not take the
+        quick answers."""
+        quick = self.quick
+        if quick is None or not isinstance(other, ArmMotion) or not kernels.compiled():
+            return None
+        goals = self.goal_configs(ag)
+        if not len(goals):
+            return None
+        robot = ag.owner is Owner.ROBOT
+        margin = self.config.planning_margin_for(robot)
+        keep_q = other.rest if robot else None
+        return quick.query(ag.arm, ag.q, other.arm, margin, goals, keep_q, self.release_m + 0.005)
+
     def plan_phase(self, ag: ArmMotion, other: Body, now: float) -> bool:
         """Plan ``ag``'s current moving phase; on failure schedule a retry at ``now`` +
         ``replan_wait_s``."""

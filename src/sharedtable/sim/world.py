@@ -335,9 +335,14 @@ class World:
         # A blocked robot's retries that would fail at once (the same query, with the human
         # standing still through the leap: no path to follow) are ordinary steps; so is the
         # end of either arm's path where it runs into a dwell (its coast's then_dwell_s).
-        wait = 0.0
-        if rob_coast.traj is None and rob_coast.until_time_s < math.inf and hum_coast.traj is None:
-            wait = c.replan_wait_s if self.phases.retry_fails(rob, hum) else 0.0
+        # The other retries are ordinary where the planner's answer without a search, asked
+        # in the leap, finds none (robot_query).
+        wait, query = 0.0, None
+        if rob_coast.traj is None and rob_coast.until_time_s < math.inf:
+            if hum_coast.traj is None and self.phases.retry_fails(rob, hum):
+                wait = c.replan_wait_s
+            else:
+                query = self.motion.retry_query(rob, hum)
         leap = ordinary_steps(
             rob,
             rob_coast,
@@ -352,6 +357,8 @@ class World:
             wait,
             rob_coast.then_dwell_s,
             hum_coast.then_dwell_s,
+            query,
+            c.replan_wait_s,
         )
         if leap is None:
             return

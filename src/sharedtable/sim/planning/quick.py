@@ -24,6 +24,7 @@ nearest and farthest rows are computed: the others change no end's side of a wal
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -179,32 +180,48 @@ class QuickAnswers:
     def __init__(self, grid: int, step: float) -> None:
         self.grid = grid
         self.step = step
-        self._tables: dict = {}
-
-    def _arm_tables(self, arm) -> tuple:
-        tables = self._tables.get(arm)
-        if tables is None:
-            n = self.grid
-            g = config_grid((arm.q1_limits, arm.q2_limits), n)
-            lim = arm.limits
-            reach = 2.01 * ((lim[:, 1] - lim[:, 0]) / (n - 1))  # the planner's near reach
-            axes = np.ascontiguousarray(np.stack(g.axes))
-            lo0, hi0 = arm.q1_limits
-            lo1, hi1 = arm.q2_limits
-            limits = (float(lo0), float(hi0), float(lo1), float(hi1))
-            tables = (limits, n, axes, g.cell.copy(), reach, *grid_links(arm, n).link1)
-            self._tables[arm] = tables
-        return tables
 
     def first(self, arm, q, other, q_other, margin, goals, keep_q=None, keep_margin=0.0):
         """:func:`first_answer` for ``arm`` from ``q`` [rad] against ``other`` at ``q_other``
         by ``margin`` [m] (and at ``keep_q`` by ``keep_margin``, if given), for ``goals``
         ((k, 2) [rad])."""
-        limits, n, axes, cell, reach, p0, d1, sq = self._arm_tables(arm)
+        return answer(self.query(arm, q, other, margin, goals, keep_q, keep_margin), *q_other)
+
+    def query(self, arm, q, other, margin, goals, keep_q=None, keep_margin=0.0) -> tuple:
+        """:meth:`first`'s query with the obstacle's configuration left open: the arguments
+        :func:`answer` takes (a tuple the kernels index)."""
+        limits, n, axes, cell, reach, p0, d1, sq = _arm_tables(arm, self.grid)
         keep = keep_q is not None
         k0, k1 = keep_q if keep else (0.0, 0.0)
-        return first_answer(
-            arm.kernel_args, arm.radius, limits, q[0], q[1], other.kernel_args, other.radius,
-            q_other[0], q_other[1], margin, keep, k0, k1, keep_margin, goals, self.step, n,
-            axes, cell, reach, p0, d1, sq,
-        )  # fmt: skip
+        return (arm.kernel_args, arm.radius, limits, q[0], q[1], other.kernel_args,
+                other.radius, margin, keep, k0, k1, keep_margin, goals, self.step, n, axes,
+                cell, reach, p0, d1, sq)  # fmt: skip
+
+
+def answer(query, o0, o1):
+    """:func:`first_answer` of a :meth:`QuickAnswers.query` with the obstacle arm at
+    ``(o0, o1)`` [rad]."""
+    return first_answer(
+        query[0], query[1], query[2], query[3], query[4], query[5], query[6], o0, o1, query[7],
+        query[8], query[9], query[10], query[11], query[12], query[13], query[14], query[15],
+        query[16], query[17], query[18], query[19], query[20],
+    )  # fmt: skip
+
+
+kernels.register(globals(), ("answer",))
+
+
+@functools.lru_cache(maxsize=16)
+def _arm_tables(arm, n: int) -> tuple:
+    """An arm's joint limits [rad] and its ``n`` grid's tables as :func:`first_answer` takes
+    them (read-only arrays, made once per process)."""
+    g = config_grid((arm.q1_limits, arm.q2_limits), n)
+    lim = arm.limits
+    reach = 2.01 * ((lim[:, 1] - lim[:, 0]) / (n - 1))  # the planner's near reach
+    axes = np.ascontiguousarray(np.stack(g.axes))
+    cell = g.cell.copy()
+    for arr in (reach, axes, cell):
+        arr.flags.writeable = False
+    (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
+    limits = (float(lo0), float(hi0), float(lo1), float(hi1))
+    return (limits, n, axes, cell, reach, *grid_links(arm, n).link1)
