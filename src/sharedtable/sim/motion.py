@@ -146,6 +146,13 @@ class Coast(NamedTuple):
 STILL = Coast()  # an arm that does nothing over the coming steps (waiting, or held by safety)
 
 
+@functools.lru_cache(maxsize=4096)
+def _centre(geometry: TableGeometry, loc) -> tuple[float, float]:
+    """[m] the centre of a cell or slot (:meth:`TableGeometry.location_xy`), remembered per
+    table (a planner is made for every episode)."""
+    return tuple(map(float, geometry.location_xy(loc)))
+
+
 @functools.lru_cache(maxsize=64)
 def _rest_goal(rest: tuple[float, float]) -> np.ndarray:
     """A retract's one goal: the rest configuration [rad], as a read-only (1, 2) row."""
@@ -190,7 +197,6 @@ class MotionPlanner:
         # (the exact planner: :mod:`~sharedtable.sim.planning.quick`).
         quick = getattr(planner, "quick_answers", None)
         self.quick = quick() if quick is not None else None
-        self._centres: dict = {}  # [m] the cells' and slots' centres asked for (_hand_xy)
 
     def checker(self, ag: ArmMotion, other: Body):
         """The obstacle constraint of ``ag``'s next motion (``other``: the body it avoids; the
@@ -218,15 +224,8 @@ class MotionPlanner:
         if ag.phase is Phase.RETRACT:
             return _rest_goal(ag.rest)
         loc = ag.action.source if ag.phase is Phase.REACH else ag.action.target
-        x, y = self._hand_xy(loc)
+        x, y = _centre(self.geometry, loc)
         return phase_goal_rows(ag.arm, x, y, ag.q)
-
-    def _hand_xy(self, loc) -> tuple[float, float]:
-        """[m] the centre of a cell or slot (:meth:`TableGeometry.location_xy`), remembered."""
-        xy = self._centres.get(loc)
-        if xy is None:
-            xy = self._centres[loc] = tuple(map(float, self.geometry.location_xy(loc)))
-        return xy
 
     def rest_goals(self, ag: ArmMotion) -> list[np.ndarray]:
         """Rest = the rest *hand position*, on whichever elbow branch (and winding) is nearest
