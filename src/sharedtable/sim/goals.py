@@ -92,14 +92,15 @@ def phase_goal_rows(arm: ArmGeometry, x: float, y: float, q_now: tuple[float, fl
 _GOALS: LruCache[np.ndarray] = LruCache("phase goals", 4096)
 
 
-def _readonly(goals: list[np.ndarray]) -> np.ndarray:
+def _readonly(goals: list) -> np.ndarray:
     rows = np.array(goals, dtype=float).reshape(len(goals), 2)
     rows.flags.writeable = False
     return rows
 
 
-def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now) -> list[np.ndarray]:
-    """:func:`phase_goals` computed, for the hand position ``(x, y)`` [m]."""
+def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now) -> list:
+    """:func:`phase_goals` computed, for the hand position ``(x, y)`` [m]: each goal a pair
+    of floats (or an array, out of reach) [rad]."""
     table = ik_table(arm, x, y)
     if not table.sols:  # out of reach: fails as it always did
         return reference_goals(arm, np.array([x, y]), q_now)
@@ -110,7 +111,7 @@ def _phase_goals(arm: ArmGeometry, x: float, y: float, q_now) -> list[np.ndarray
     q1 = q_now[0]
     for i in (pref, *table.others[pref]):
         goals += sorted(table.variants[i], key=lambda v: abs(v[0] - q1))
-    return [np.array(v) for v in goals]
+    return goals
 
 
 @functools.lru_cache(maxsize=256)
