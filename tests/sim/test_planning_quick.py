@@ -175,3 +175,27 @@ def test_a_blocked_robots_retries_leapt_over_give_what_stepping_gives(compiled, 
                 assert world.motion.replans == ref_world.motion.replans
                 assert world.time_s == ref_world.time_s
     assert sum(leapt) >= 100  # retries leapt over in the 8 episodes (141 with these seeds)
+
+
+def test_rest_goals_clear_of_the_robot_are_the_clearance_rules(compiled, layouts):
+    """:meth:`MotionPlanner.clear_goals` (one kernel call against a planar arm) keeps the rest
+    goals that :meth:`Body.clearance_to` finds clear by more than the threshold, in order:
+    seeded poses of both arms, thresholds from 0 to 0.5 m, both verdicts tested."""
+    g = layouts["hard"].geometry
+    robot_arm, human_arm = g.arm(Owner.ROBOT), g.arm(Owner.HUMAN)
+    rest = tuple(map(float, g.rest_configuration(Owner.HUMAN)))
+    rng = np.random.default_rng(5)
+    kept = dropped = 0
+    for k in range(200):
+        q_r = tuple(map(float, robot_arm.choose_ik(_cell_xy(g, rng))))
+        q_h = tuple(map(float, human_arm.choose_ik(_cell_xy(g, rng))))
+        rob = sim_motion.ArmMotion(Owner.ROBOT, robot_arm, 1.0, q_r, q_r)
+        hum = sim_motion.ArmMotion(Owner.HUMAN, human_arm, 1.0, rest, q_h)
+        goals = sim_motion.MotionPlanner.rest_goals(None, hum)
+        clear = (0.0, 0.1, 0.3, 0.5)[k % 4]
+        got = sim_motion.MotionPlanner.clear_goals(hum, rob, goals, clear)
+        want = [q for q in goals if rob.clearance_to(human_arm, q) > clear]
+        assert [q.tobytes() for q in got] == [q.tobytes() for q in want]
+        kept += len(want)
+        dropped += len(goals) - len(want)
+    assert kept >= 100 and dropped >= 100  # 267 and 133 with this seed

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sharedtable import kernels
 from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.planning.cache import LruCache
 
@@ -125,12 +126,33 @@ def rest_goals(
 ) -> list[np.ndarray]:
     """The rest hand position on every branch and winding, nearest ``q_now`` first (squared
     joint distance; ties keep the IK order)."""
+    return list(rest_goal_rows(arm, rest, q_now))
+
+
+def rest_goal_rows(
+    arm: ArmGeometry, rest: tuple[float, float], q_now: tuple[float, float]
+) -> np.ndarray:
+    """:func:`rest_goals` as one (k, 2) array [rad], a goal per row."""
 
     def d2(v):
         a, b = v[0] - q_now[0], v[1] - q_now[1]
         return a * a + b * b
 
-    return [np.array(v) for v in sorted(_rest_variants(arm, rest), key=d2)]
+    return np.array(sorted(_rest_variants(arm, rest), key=d2), dtype=float).reshape(-1, 2)
+
+
+def clear_rows(arm, q1, q2, radius, other, other_radius, goals, clear_m, out) -> None:
+    """Into ``out`` (k,): is ``other`` (its five floats, capsule radius ``other_radius`` [m])
+    at each row of ``goals`` (k, 2) [rad] clear of ``arm`` at ``(q1, q2)`` by more than
+    ``clear_m`` [m]? (A kernel: :func:`~sharedtable.geometry.arm_clearance`'s floats.)"""
+    for i in range(len(goals)):
+        d = kernels.arm_distance(arm[0], arm[1], arm[2], arm[3], arm[4], q1, q2, other[0],
+                                 other[1], other[2], other[3], other[4], goals[i, 0],
+                                 goals[i, 1])  # fmt: skip
+        out[i] = d - radius - other_radius > clear_m
+
+
+kernels.register(globals(), ("clear_rows",))
 
 
 # ----------------------------------------------------------- the rules as first written

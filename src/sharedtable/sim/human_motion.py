@@ -170,8 +170,9 @@ class BackOffHuman:
         """The retreat path from where the human stands (and its floor, ``backoff_floor``)."""
         # A retreat ends where the robot may resume: rest poses not clear of the robot by the
         # release clearance are no use (the robot would stay stopped by a resting human).
-        clear = self.motion.release_m
-        goals = [g for g in self.motion.rest_goals(hum) if rob.clearance_to(hum.arm, g) > clear]
+        goals = self.motion.clear_goals(
+            hum, rob, self.motion.rest_goals(hum), self.motion.release_m
+        )
         # The path keeps at least the floor: no margin, relaxed for the start.
         path, self.backoff_floor = self.motion.path_around(hum, rob, goals, 0.0)
         if path is not None:

@@ -25,7 +25,7 @@ from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry, arm_clearance
 from sharedtable.policies.timing import HumanTiming
 from sharedtable.sim.config import SimConfig
-from sharedtable.sim.goals import phase_goal_rows, rest_goals
+from sharedtable.sim.goals import clear_rows, phase_goal_rows, rest_goal_rows
 from sharedtable.sim.planning.collision import (
     ArmObstacleChecker,
     StateChecker,
@@ -227,11 +227,24 @@ class MotionPlanner:
         x, y = _centre(self.geometry, loc)
         return phase_goal_rows(ag.arm, x, y, ag.q)
 
-    def rest_goals(self, ag: ArmMotion) -> list[np.ndarray]:
+    def rest_goals(self, ag: ArmMotion) -> np.ndarray:
         """Rest = the rest *hand position*, on whichever elbow branch (and winding) is nearest
         the current configuration: retracting never flips the elbow
-        (:func:`~sharedtable.sim.goals.rest_goals`)."""
-        return rest_goals(ag.arm, ag.rest, ag.q)
+        (:func:`~sharedtable.sim.goals.rest_goals`), one goal per row (k, 2) [rad]."""
+        return rest_goal_rows(ag.arm, ag.rest, ag.q)
+
+    @staticmethod
+    def clear_goals(ag: ArmMotion, other: Body, goals: np.ndarray, clear_m: float):
+        """The rows of ``goals`` [rad] at which ``ag`` is clear of ``other`` by more than
+        ``clear_m`` [m] (:meth:`Body.clearance_to`; against a planar arm, compiled, in one
+        kernel call: the same floats)."""
+        if isinstance(other, ArmMotion) and kernels.compiled():
+            arm, q = other.arm, other.q
+            clear = np.empty(len(goals), dtype=bool)
+            clear_rows(arm.kernel_args, q[0], q[1], arm.radius, ag.arm.kernel_args,
+                       ag.arm.radius, goals, clear_m, clear)  # fmt: skip
+            return goals[clear]
+        return [g for g in goals if other.clearance_to(ag.arm, g) > clear_m]
 
     def first_path(self, start, goals, checker):
         """The first goal's successful plan, or the last failure (None without goals)."""
