@@ -159,7 +159,9 @@ paths = hashlib.sha256()
 plan = MotionPlanner.path_around
 def recorded(self, *args):
     path, margin = plan(self, *args)
-    if path is not None:  # a blocked robot's failing retries may be leapt over compiled
+    # Compiled, the leap may run over failing retries, and over the retreats of length 0
+    # that a standing human's failing retries plan: neither is recorded.
+    if path is not None and (path[0] != path[-1]).any():
         paths.update(repr(margin).encode() + path.tobytes())
     return path, margin
 MotionPlanner.path_around = recorded
@@ -188,9 +190,10 @@ def _episodes(jit: str) -> dict:
 
 def test_episodes_are_the_same_compiled_and_interpreted(compiled):
     """Seeded episodes (a solved detour, the supportive robot with the stochastic human, a
-    random layout) give the same metrics and every planned path (with its query's relaxed
-    margin) the same bytes. (Failed queries are not compared one by one: compiled, the leap
-    runs over a blocked robot's retries that find no path; the replans count them.)"""
+    random layout) give the same metrics and every planned path that moves (with its query's
+    relaxed margin) the same bytes. (Failed queries are not compared one by one: compiled,
+    the leap runs over retries that find no path, and a standing human's retreats of length
+    0 after them; the replans count them.)"""
     fast, slow = _episodes("1"), _episodes("0")
     assert fast["compiled"] and not slow["compiled"]
     assert fast["metrics"] == slow["metrics"]

@@ -144,23 +144,24 @@ def test_episodes_get_the_same_paths_and_margins_as_through_the_checkers(compile
     assert len(compared) >= 300 and all(compared)
 
 
-def test_a_blocked_robots_retries_leapt_over_give_what_stepping_gives(compiled, layouts):
-    """Compiled, the leap runs over a blocked robot's retries that the quick answers find no
-    path for (:func:`~sharedtable.sim.leap.leap_retrying`): seeded hard episodes with the
-    stochastic human end exactly as the reference, which executes every control step, and
-    retries were leapt over."""
+def test_retries_leapt_over_give_what_stepping_gives(compiled, layouts):
+    """Compiled, the leap runs over a blocked robot's retries and a standing human's that the
+    quick answers find no path for (:func:`~sharedtable.sim.leap.leap_chained`): seeded hard
+    episodes with the stochastic human end exactly as the reference, which executes every
+    control step, and retries of both arms were leapt over."""
     from sharedtable.sim import leap
 
-    original = leap.leap_retrying
-    leapt = []
+    original = leap.leap_chained
+    robot_tries, human_tries = [], []
 
     def counted(*args):
         out = original(*args)
-        leapt.append(out[9])
+        robot_tries.append(out[9])
+        human_tries.append(out[13])
         return out
 
     with pytest.MonkeyPatch.context() as m:
-        m.setattr(leap, "leap_retrying", counted)
+        m.setattr(leap, "leap_chained", counted)
         for robot in ("task-oriented", "supportive"):
             for seed in range(4):
                 runs = [
@@ -174,7 +175,12 @@ def test_a_blocked_robots_retries_leapt_over_give_what_stepping_gives(compiled, 
                 assert [t.to_dict(True) for t in fast.turns] == [t.to_dict(True) for t in ref.turns]
                 assert world.motion.replans == ref_world.motion.replans
                 assert world.time_s == ref_world.time_s
-    assert sum(leapt) >= 100  # retries leapt over in the 8 episodes (141 with these seeds)
+                arms = [(a.q, a.clock, a.phase, a.retry_at) for a in world.agents.values()]
+                assert arms == [
+                    (a.q, a.clock, a.phase, a.retry_at) for a in ref_world.agents.values()
+                ]
+    # leapt over in the 8 episodes: 141 and 76 with these seeds
+    assert sum(robot_tries) >= 100 and sum(human_tries) >= 50
 
 
 def test_rest_goals_clear_of_the_robot_are_the_clearance_rules(compiled, layouts):

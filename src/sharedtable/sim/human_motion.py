@@ -147,6 +147,39 @@ class BackOffHuman:
         ``then_dwell_s``): the phase machine's step there, then the dwell's clock [s]."""
         self.phases.coasted_into_dwell(hum, rob, now, clock_s, q)
 
+    def retry_query(self, hum: ArmMotion, rob: Body) -> tuple[tuple, float] | None:
+        """The leap's question for the human's next retry (:func:`~sharedtable.sim.leap.
+        ordinary_steps`' ``human_query``): standing at the end of a retreat, on a rest pose
+        (the first of its rest goals), a retry at which it is clear of the robot by more than
+        the release clearance, and whose query finds no path, leaves it where it stands: the
+        retreat planned then is its own rest pose (the nearest goal, clear, reached by a
+        straight line of length 0, with no margin), and only the retry time and the counts
+        change (:meth:`retried`). The query with the robot's configuration left open
+        (:meth:`MotionPlanner.retry_query`) and that clearance [m]; None otherwise."""
+        backoff = self.backoff
+        if backoff is None or not hum.phase.moving or hum.traj is not None:
+            return None
+        if self.backoff_clock < backoff.duration - 1e-9:
+            return None  # on its way
+        rest = self.motion.rest_goals(hum)
+        if not len(rest) or rest[0, 0] != hum.q[0] or rest[0, 1] != hum.q[1]:
+            return None  # not on a rest pose: the next retreat goes somewhere
+        query = self.motion.retry_query(hum, rob)
+        if query is None:
+            return None
+        return query, max(self.motion.release_m, _CLEAR_M)
+
+    def retried(self, hum: ArmMotion, times: int, retry_at_s: float) -> None:
+        """The leap ran over ``times`` retries asked by :meth:`retry_query`: each failed
+        (counted, the phase unplanned) and planned the retreat that keeps the human where it
+        stands; the next retry at ``retry_at_s`` [s]."""
+        self.motion.failed(hum, retry_at_s, times)
+        hum.failed_query = None  # not known here: the next retry asks the planner
+        self.backoff = Trajectory(np.array([hum.q, hum.q]), hum.speed)
+        self.backoff_clock = 0.0
+        self.backoff_floor = 0.0  # no margin, the start far clear of it
+        self._last_retreat = None
+
     def _start_back_off(self, hum: ArmMotion, rob: Body, now: float) -> None:
         self.backoff_clock = 0.0
         hum.retry_at = now + self.config.replan_wait_s
@@ -232,6 +265,10 @@ class BackOffHuman:
             return True
         return (after > 0.0 or after > before) and after >= before - 1e-4
 
+
+# [m] the least clearance at which a standing human's retry may be leapt over: far beyond the
+# 1e-9 m within which a retreat's margin would be relaxed (:meth:`BackOffHuman.retry_query`).
+_CLEAR_M = 1e-6
 
 ESCAPE_STEP_RAD = 0.05  # [rad] joint-space length of one escape step
 ESCAPE_STEPS = 40

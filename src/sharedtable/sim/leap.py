@@ -7,7 +7,7 @@ keeps its command and only lowers its minima (clearance, margin), and nothing is
 the dwell after it, reach -> grasp or carry -> release, where nothing is planned or released:
 the coast's ``then_dwell_s``), a blocked query is retried (but
 the robot's retry of a query known to fail again, or found in the leap to have no path by the
-planner's answers without a search, :func:`leap_retrying`, which is only counted and
+planner's answers without a search, :func:`leap_chained`, which is only counted and
 rescheduled), the
 episode hits its time limit, the model stops or resumes the robot or a contact begins or ends,
 or a human motion model's own rule for its steps fails (:meth:`HumanMotionModel.coast`). The
@@ -43,6 +43,7 @@ from typing import NamedTuple
 import numpy as np
 
 from sharedtable import kernels
+from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.motion import ArmMotion, Coast
 from sharedtable.sim.planning import quick
 from sharedtable.sim.trajectory import Trajectory
@@ -67,6 +68,8 @@ class Leap(NamedTuple):
     robot_retry_at_s: float = math.inf  # [s] the robot's next retry time after them
     robot_path_ended: bool = False  # the robot's path ended in them, into its next dwell
     human_path_ended: bool = False  # the human's likewise
+    human_retries: int = 0  # the standing human's retries in them that found no path
+    human_retry_at_s: float = math.inf  # [s] its next retry time after them
 
 
 def ordinary_steps(
@@ -84,7 +87,8 @@ def ordinary_steps(
     robot_then_dwell_s: float | None = None,
     human_then_dwell_s: float | None = None,
     robot_query: tuple | None = None,
-    robot_query_wait_s: float = 0.0,
+    human_query: tuple[tuple, float] | None = None,
+    query_wait_s: float = 0.0,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
 
@@ -123,8 +127,14 @@ def ordinary_steps(
             <sharedtable.sim.motion.MotionPlanner.retry_query>`): a retry step whose query
             has no answer without a search (:data:`~sharedtable.sim.planning.quick.NO_GOAL`,
             asked with the human where it stands after its move in that step) is ordinary,
-            rescheduling the retry ``robot_query_wait_s`` later [s]; any other retry is an
-            event. None: every such retry is an event.
+            rescheduling the retry ``query_wait_s`` later [s]; any other retry is an event.
+            None: every such retry is an event.
+        human_query: for a human standing until its coast's ``until_time_s``, a retry (the
+            human model's ``retry_query``): its query with the robot's configuration left
+            open, and a clearance [m]. A retry step at which the human is clear of the robot
+            (as it stands at the step's start) by more than that and whose query has no
+            answer without a search is ordinary: the human stands on, its retry rescheduled
+            ``query_wait_s`` later (the model's ``retried``). None: an event.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -156,93 +166,149 @@ def ordinary_steps(
         last is not None, known, rq_then[0], rq_then[1], hq_then[0], hq_then[1], min_seen_m,
         rc.until_time_s, retry_wait_s, then, h_then,
     )  # fmt: skip
-    if robot_query is None:
+    h_retries, h_retry_at = 0, math.inf
+    if robot_query is None and human_query is None:
         out = kernels.leap_ahead(*args)
     else:
-        out = leap_retrying(*args, robot_query, robot_query_wait_s)
+        r_query = _NO_QUERY if robot_query is None else robot_query
+        h_query, h_clear = (_NO_QUERY, math.inf) if human_query is None else human_query
+        out = leap_chained(
+            *args, max_time_s, robot_query is not None, r_query, human_query is not None,
+            h_query, hc.until_time_s, h_clear, query_wait_s,
+        )  # fmt: skip
+        out, h_retries, h_retry_at = out[:13], out[13], out[14]
     steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at, ended, h_ended = out
     if steps == 0:
         return None
     rq = (rq1, rq2) if rtraj else rob.q
     hq = (hq1, hq2) if htraj else hum.q
-    return Leap(steps, t, rclock, hclock, rq, hq, low, retries, retry_at, ended, h_ended)
+    return Leap(
+        steps,
+        t,
+        rclock,
+        hclock,
+        rq,
+        hq,
+        low,
+        retries,
+        retry_at,
+        ended,
+        h_ended,
+        h_retries,
+        h_retry_at,
+    )
 
 
-def leap_retrying(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
-                  h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
-                  known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait,
-                  r_then, h_then, query, query_wait):  # fmt: skip
-    """:func:`sharedtable.kernels.leap_ahead` for a blocked robot whose retries are asked of
-    the planner's answers without a search (``query``: :meth:`QuickAnswers.query
-    <sharedtable.sim.planning.quick.QuickAnswers.query>`, the human's configuration left
-    open; ``query_wait`` [s] between retries): runs of ordinary steps up to each retry
-    step; a retry whose query has no answer there (the human where its step puts it) is an
-    ordinary step too, then the run goes on. The runs are consecutive leaps, which give what
-    stepping gives: each starts with the monitor's floor lowered by the clearances seen
-    before it, as :meth:`~sharedtable.safety.SafetyModel.update_quiet` lowers it between two
-    leaps. Returns what :func:`~sharedtable.kernels.leap_ahead` returns."""
+def _dummy_query() -> tuple:
+    """A query of the right types for a kernel argument that is not asked (never read)."""
+    arm = ArmGeometry((0.0, 0.0), 0.0, 0.5, 0.5, 0.05)
+    goals = np.zeros((1, 2))
+    goals.flags.writeable = False
+    return quick.QuickAnswers(8, 0.02).query(arm, (0.0, 1.0), arm, 0.0, goals)
+
+
+def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
+                 h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
+                 known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait,
+                 r_then, h_then, max_time, r_ask, r_query, h_ask, h_query, h_until, h_clear,
+                 wait):  # fmt: skip
+    """:func:`sharedtable.kernels.leap_ahead` (its arguments first) that also runs over the
+    retries the planner's answers without a search find no path for: a blocked robot's
+    (``r_ask``: its ``r_query``, the human's configuration left open) and a standing human's
+    (``h_ask``: its ``h_query``, the robot's left open, at ``h_until`` [s], when clear of the
+    robot by more than ``h_clear`` [m]); ``max_time`` [s] the episode's limit, ``wait`` [s]
+    between retries (:func:`ordinary_steps`, ``robot_query`` and ``human_query``).
+
+    Runs of ordinary steps up to each retry step; a retry step whose retries find no path is
+    then one ordinary step (the human moves first, the robot's query sees it where it
+    stands after that), and the run goes on. The runs are consecutive leaps, which give
+    what stepping gives: each starts with the monitor's floor lowered by the clearances
+    seen before it, as :meth:`~sharedtable.safety.SafetyModel.update_quiet` lowers it
+    between two leaps, and computes its first clearance exactly.
+
+    Returns what :func:`~sharedtable.kernels.leap_ahead` returns, then the human's retries
+    passed and its next retry time [s].
+    """
     steps = 0
     low = math.inf
-    retries = 0
-    h_ended = False
+    r_tries = h_tries = 0
+    ended = h_ended = False
+    single = r_due = h_due = False  # single: the next run is the one retry step
+    r_step_wait = r_wait
+    h_until_before = h_until
     while True:
+        if h_ask:
+            until = max_time if max_time < h_until else h_until
+        run = 1 if single else horizon - steps
         out = kernels.leap_ahead(
             rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
-            h_end, hq1, hq2, radii, band, t, dt, until, horizon - steps, slack, has_last, known,
-            rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait, r_then, h_then,
+            h_end, hq1, hq2, radii, band, t, dt, until, run, slack,
+            has_last, known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until,
+            r_step_wait, r_then, h_then,
         )  # fmt: skip
-        k, t, rclock, hclock, least, rq1, rq2, x1, x2, tries, r_until, ended, h_end_now = out
+        k, t_after, rc, hc, least, x1, x2, y1, y2, tries, r_next, r_ended, h_end_now = out
+        if single:
+            if not k:
+                h_until = h_until_before
+                break  # that step is an event for another reason
+            if h_due:
+                h_tries += 1
         if k:
             steps += k
-            hq1, hq2 = x1, x2
+            t, rclock, hclock, r_until = t_after, rc, hc, r_next
+            rq1, rq2, hq1, hq2 = x1, x2, y1, y2
             has_last, known = False, math.nan  # the next run computes its first exactly
-            retries += tries
+            r_tries += tries
             if least < low:
                 low = least
                 if least < min_seen:
                     min_seen = least
-            if h_end_now:  # into the dwell after the human's path (as run_ahead goes on)
+            if r_ended:  # into the dwell after the robot's path (as run_ahead goes on)
+                r_on, ended = False, True
+                r_end, r_then = r_then, math.nan
+            if h_end_now:  # likewise the human
                 h_on, h_ended = False, True
                 h_end, h_then = h_then, math.nan
-            if ended:
-                return (steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until,
-                        ended, h_ended)  # fmt: skip
-        if k and not (steps < horizon and t < until and t >= r_until):
-            break  # stopped by the horizon, the time limit, or an event before the retry
-        if not k and t < r_until:
-            break  # the very next step is an event
-        # The next step retries: the human moves first, to its path's point at its clock.
-        hnext = hclock + h_dt
-        if h_on:
+        if single:
+            single, r_step_wait = False, r_wait
+            if h_due:
+                until = max_time if max_time < h_until else h_until
+            if not (steps < horizon and t < max_time):
+                break
+            continue
+        if not (steps < horizon and t < max_time):
+            break  # the horizon or the time limit
+        r_due = r_ask and t >= r_until
+        h_due = h_ask and t >= h_until
+        if not (r_due or h_due):
+            break  # an event before any retry
+        # The human moves first: a standing human's retry, else its coast's step.
+        o1, o2 = hq1, hq2
+        if h_due:
+            d = kernels.arm_distance(
+                rarm[0], rarm[1], rarm[2], rarm[3], rarm[4], rq1, rq2,
+                harm[0], harm[1], harm[2], harm[3], harm[4], hq1, hq2,
+            )  # fmt: skip
+            if not d - radii[0] - radii[1] > h_clear:
+                break  # not clear: the human backs off another way
+            if quick.answer(h_query, rq1, rq2)[0] != quick.NO_GOAL:
+                break  # the retry plans (or searches): an event
+        elif h_on:
+            hnext = hclock + h_dt
             if hnext >= h_end:
                 break  # its path ends in that step: an event here
             o1, o2 = kernels.path_at(hpath[0], hpath[1], hpath[2], hnext)
-        else:
-            o1, o2 = hq1, hq2
-        if quick.answer(query, o1, o2)[0] != quick.NO_GOAL:
-            break  # the retry plans (or searches): an event
-        out = kernels.leap_ahead(
-            rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock, h_dt,
-            h_end, hq1, hq2, radii, band, t, dt, until, 1, slack, has_last, known, rq1_then,
-            rq2_then, hq1_then, hq2_then, min_seen, r_until, query_wait, r_then, h_then,
-        )  # fmt: skip
-        k, t, rclock, hclock, least, rq1, rq2, x1, x2, tries, r_until, ended, h_end_now = out
-        if not k:
-            break  # that step is an event for another reason
-        steps += k
-        hq1, hq2 = x1, x2
-        has_last, known = False, math.nan
-        retries += tries
-        if least < low:
-            low = least
-            if least < min_seen:
-                min_seen = least
-        if h_end_now:
-            h_on, h_ended = False, True
-            h_end, h_then = h_then, math.nan
-        if not (steps < horizon and t < until):
-            break
-    return steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, r_until, False, h_ended
+        if r_due and quick.answer(r_query, o1, o2)[0] != quick.NO_GOAL:
+            break  # the robot's retry plans (or searches): an event
+        single = True
+        if r_due:
+            r_step_wait = wait
+        if h_due:
+            h_until_before, h_until = h_until, t + wait
+            until = max_time if max_time < h_until else h_until
+    return (steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, r_tries, r_until, ended, h_ended,
+            h_tries, h_until)  # fmt: skip
 
 
-kernels.register(globals(), ("leap_retrying",))
+kernels.register(globals(), ("leap_chained",))
+_NO_QUERY = _dummy_query()

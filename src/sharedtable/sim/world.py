@@ -336,13 +336,17 @@ class World:
         # standing still through the leap: no path to follow) are ordinary steps; so is the
         # end of either arm's path where it runs into a dwell (its coast's then_dwell_s).
         # The other retries are ordinary where the planner's answer without a search, asked
-        # in the leap, finds none (robot_query).
-        wait, query = 0.0, None
+        # in the leap, finds none (robot_query); so are a standing human's, where its model
+        # can tell what such a retry leaves (its retry_query).
+        wait, query, human_query = 0.0, None, None
         if rob_coast.traj is None and rob_coast.until_time_s < math.inf:
             if hum_coast.traj is None and self.phases.retry_fails(rob, hum):
                 wait = c.replan_wait_s
             else:
                 query = self.motion.retry_query(rob, hum)
+        if hum_coast.until_time_s < math.inf and not hum_coast.advances:
+            ask = getattr(self.human_motion, "retry_query", None)
+            human_query = None if ask is None else ask(hum, rob)
         leap = ordinary_steps(
             rob,
             rob_coast,
@@ -358,12 +362,15 @@ class World:
             rob_coast.then_dwell_s,
             hum_coast.then_dwell_s,
             query,
+            human_query,
             c.replan_wait_s,
         )
         if leap is None:
             return
         if leap.robot_retries:  # as PhaseMachine.retry counts and reschedules them
             self.motion.failed(rob, leap.robot_retry_at_s, leap.robot_retries)
+        if leap.human_retries:  # as the human model's step would leave them
+            self.human_motion.retried(hum, leap.human_retries, leap.human_retry_at_s)
         self.time_s = leap.time_s
         if leap.human_path_ended:  # its phase done first, as the human moves first
             self.human_motion.coasted_into_dwell(
