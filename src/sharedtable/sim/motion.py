@@ -24,8 +24,9 @@ from sharedtable.actions import IDLE, Action
 from sharedtable.board import Owner
 from sharedtable.geometry import ArmGeometry, TableGeometry, arm_clearance
 from sharedtable.policies.timing import HumanTiming
+from sharedtable.sim import goals as sim_goals
 from sharedtable.sim.config import SimConfig
-from sharedtable.sim.goals import clear_rows, phase_goal_rows, rest_goal_rows
+from sharedtable.sim.goals import phase_goal_rows, rest_goal_rows
 from sharedtable.sim.planning.collision import (
     ArmObstacleChecker,
     StateChecker,
@@ -241,8 +242,8 @@ class MotionPlanner:
         if isinstance(other, ArmMotion) and kernels.compiled():
             arm, q = other.arm, other.q
             clear = np.empty(len(goals), dtype=bool)
-            clear_rows(arm.kernel_args, q[0], q[1], arm.radius, ag.arm.kernel_args,
-                       ag.arm.radius, goals, clear_m, clear)  # fmt: skip
+            sim_goals.clear_rows(arm.kernel_args, q[0], q[1], arm.radius, ag.arm.kernel_args,
+                                 ag.arm.radius, goals, clear_m, clear)  # fmt: skip
             return goals[clear]
         return [g for g in goals if other.clearance_to(ag.arm, g) > clear_m]
 
