@@ -19,6 +19,7 @@ from sharedtable.board import Cell, Owner
 from sharedtable.geometry import arm_clearance
 from sharedtable.layout import load_layout
 from sharedtable.sim.config import SimConfig
+from sharedtable.sim.human_motion import BackOffHuman
 from sharedtable.sim.leap import ordinary_steps
 from sharedtable.sim.motion import STILL, ArmMotion, Coast, MotionPlanner, PhaseMachine
 from sharedtable.sim.safety import SafetyMonitor
@@ -95,15 +96,18 @@ def test_a_blocked_query_asked_again_unchanged_is_not_planned_again(layouts, rob
     """With the deterministic planner, a blocked query retried with both arms standing where
     they stood fails at once (``PhaseMachine.retry``), and a backing-off human's retreat from
     where it stood is the one planned then: the same episodes, replans counted alike, with
-    fewer planner calls."""
-    plan, init = MotionPlanner.first_path, PhaseMachine.__init__
+    fewer planning queries (every query asked in Python: the leap's own retry queries, which
+    compiled kernels ask, are switched off)."""
+    plan, init = MotionPlanner.path_around, PhaseMachine.__init__
     calls = []
 
-    def counted(self, start, goals, checker):
-        calls.append(start)
-        return plan(self, start, goals, checker)
+    def counted(self, ag, *args):
+        calls.append(ag.q)
+        return plan(self, ag, *args)
 
-    monkeypatch.setattr(MotionPlanner, "first_path", counted)
+    monkeypatch.setattr(MotionPlanner, "path_around", counted)
+    monkeypatch.setattr(MotionPlanner, "retry_query", lambda self, ag, other: None)
+    monkeypatch.setattr(BackOffHuman, "retry_query", lambda self, hum, rob: None)
     runs, asked = {}, {}
     for same in (False, True):
 

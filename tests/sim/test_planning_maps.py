@@ -463,7 +463,9 @@ def test_planner_answers_a_split_query_without_building_its_map(arms):
 def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layouts, monkeypatch):
     """Every planning query of seeded hard episodes (both robots, the stochastic human) gets
     the same status and the same path, bit for bit, whether the row test answers it or the
-    map does (the row test switched off), and the row test answers most of the no-paths."""
+    map does (the row test switched off), and the row test answers most of the no-paths.
+    (The queries are all asked of the planner: its answers without a search, which compiled
+    kernels give in one call, switched off.)"""
     from sharedtable.sim.planning import exact
     from sharedtable.sim.world import simulate_episode
 
@@ -476,6 +478,7 @@ def test_seeded_episodes_queries_get_the_same_answers_without_the_row_test(layou
 
     with monkeypatch.context() as m:
         m.setattr(ExactGridPlanner, "plan", spy)
+        m.setattr(ExactGridPlanner, "quick_answers", None)
         for robot in ("task-oriented", "supportive"):
             simulate_episode(layouts["hard"], robot, "stochastic", "exact", 3)
     proved = []
