@@ -147,31 +147,27 @@ class BackOffHuman:
         ``then_dwell_s``): the phase machine's step there, then the dwell's clock [s]."""
         self.phases.coasted_into_dwell(hum, rob, now, clock_s, q)
 
-    def retry_query(self, hum: ArmMotion, rob: Body) -> tuple[tuple | None, float, int] | None:
-        """The leap's question for the human's next retry, made once it is clear of the robot
-        by the release clearance (:func:`~sharedtable.sim.leap.ordinary_steps`'
-        ``human_query``). On its retreat path (mode 1): its steps until it is clear are
-        ordinary ones (no query). Standing at the end of a retreat, on a rest pose (the
-        first of its rest goals; mode 2): a retry whose query finds no path leaves it where
-        it stands, as the retreat planned then is its own rest pose (the nearest goal, clear,
-        reached by a straight line of length 0 with no margin), so only the retry time and
-        the counts change (:meth:`retried`); the query with the robot's configuration left
-        open (:meth:`MotionPlanner.retry_query`), and the clearance [m] a little above the
-        release clearance. None otherwise."""
+    def retry_query(self, hum: ArmMotion, rob: Body) -> tuple[tuple, float] | None:
+        """The leap's question for the human's next retry (:func:`~sharedtable.sim.leap.
+        ordinary_steps`' ``human_query``): standing at the end of a retreat, on a rest pose
+        (the first of its rest goals), a retry at which it is clear of the robot by more than
+        the release clearance, and whose query finds no path, leaves it where it stands: the
+        retreat planned then is its own rest pose (the nearest goal, clear, reached by a
+        straight line of length 0, with no margin), and only the retry time and the counts
+        change (:meth:`retried`). The query with the robot's configuration left open
+        (:meth:`MotionPlanner.retry_query`) and that clearance [m]; None otherwise."""
         backoff = self.backoff
-        if backoff is None or not hum.phase.moving:
+        if backoff is None or not hum.phase.moving or hum.traj is not None:
             return None
         if self.backoff_clock < backoff.duration - 1e-9:
-            return None, self.motion.release_m, 1  # on its way
-        if hum.traj is not None:
-            return None
+            return None  # on its way
         rest = self.motion.rest_goals(hum)
         if not len(rest) or rest[0, 0] != hum.q[0] or rest[0, 1] != hum.q[1]:
             return None  # not on a rest pose: the next retreat goes somewhere
         query = self.motion.retry_query(hum, rob)
         if query is None:
             return None
-        return query, max(self.motion.release_m, _CLEAR_M), 2
+        return query, max(self.motion.release_m, _CLEAR_M)
 
     def retried(self, hum: ArmMotion, times: int, retry_at_s: float) -> None:
         """The leap ran over ``times`` retries asked by :meth:`retry_query`: each failed

@@ -87,7 +87,7 @@ def ordinary_steps(
     robot_then_dwell_s: float | None = None,
     human_then_dwell_s: float | None = None,
     robot_query: tuple | None = None,
-    human_query: tuple[tuple | None, float, int] | None = None,
+    human_query: tuple[tuple, float] | None = None,
     query_wait_s: float = 0.0,
 ) -> Leap | None:
     """How many of the coming control steps are ordinary, and the state after them.
@@ -129,14 +129,12 @@ def ordinary_steps(
             asked with the human where it stands after its move in that step) is ordinary,
             rescheduling the retry ``query_wait_s`` later [s]; any other retry is an event.
             None: every such retry is an event.
-        human_query: for a human whose coast's ``until_time_s`` is a retry it makes once
-            clear of the robot (as it stands at the step's start) by more than a clearance:
-            the human model's ``retry_query``, ``(query, clearance [m], mode)``. Mode 1, the
-            human on its retreat path: the steps from that time on in which it is not clear
-            yet are ordinary. Mode 2, the human standing on a rest pose: a retry step at
-            which its query (the robot's configuration left open) has no answer without a
-            search is ordinary too, the human standing on and its retry rescheduled
-            ``query_wait_s`` later (the model's ``retried``). None: that time is an event.
+        human_query: for a human standing until its coast's ``until_time_s``, a retry (the
+            human model's ``retry_query``): its query with the robot's configuration left
+            open, and a clearance [m]. A retry step at which the human is clear of the robot
+            (as it stands at the step's start) by more than that and whose query has no
+            answer without a search is ordinary: the human stands on, its retry rescheduled
+            ``query_wait_s`` later (the model's ``retried``). None: an event.
 
     Returns:
         None when the very next step is an event, else the :class:`Leap`.
@@ -173,10 +171,10 @@ def ordinary_steps(
         out = kernels.leap_ahead(*args)
     else:
         r_query = _NO_QUERY if robot_query is None else robot_query
-        h_query, h_clear, h_mode = (None, math.inf, 0) if human_query is None else human_query
+        h_query, h_clear = (_NO_QUERY, math.inf) if human_query is None else human_query
         out = leap_chained(
-            *args, max_time_s, robot_query is not None, r_query, h_mode,
-            _NO_QUERY if h_query is None else h_query, hc.until_time_s, h_clear, query_wait_s,
+            *args, max_time_s, robot_query is not None, r_query, human_query is not None,
+            h_query, hc.until_time_s, h_clear, query_wait_s,
         )  # fmt: skip
         out, h_retries, h_retry_at = out[:13], out[13], out[14]
     steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, retries, retry_at, ended, h_ended = out
@@ -212,18 +210,14 @@ def _dummy_query() -> tuple:
 def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_on, hclock,
                  h_dt, h_end, hq1, hq2, radii, band, t, dt, until, horizon, slack, has_last,
                  known, rq1_then, rq2_then, hq1_then, hq2_then, min_seen, r_until, r_wait,
-                 r_then, h_then, max_time, r_ask, r_query, h_mode, h_query, h_until, h_clear,
+                 r_then, h_then, max_time, r_ask, r_query, h_ask, h_query, h_until, h_clear,
                  wait):  # fmt: skip
     """:func:`sharedtable.kernels.leap_ahead` (its arguments first) that also runs over the
-    retries the planner's answers without a search find no path for, and over the steps in
-    which a human's due retry waits: a blocked robot's retries (``r_ask``: its ``r_query``,
-    the human's configuration left open); the human's retry due at ``h_until`` [s], which it
-    makes once clear of the robot (as it stands at the step's start) by more than
-    ``h_clear`` [m]: ``h_mode`` 1, a human on its retreat path, whose steps before that are
-    ordinary; ``h_mode`` 2, a human standing on a rest pose, whose retries ``h_query`` (the
-    robot's configuration left open) finds no path for are ordinary too (0: neither);
-    ``max_time`` [s] the episode's limit, ``wait`` [s] between retries
-    (:func:`ordinary_steps`, ``robot_query`` and ``human_query``).
+    retries the planner's answers without a search find no path for: a blocked robot's
+    (``r_ask``: its ``r_query``, the human's configuration left open) and a standing human's
+    (``h_ask``: its ``h_query``, the robot's left open, at ``h_until`` [s], when clear of the
+    robot by more than ``h_clear`` [m]); ``max_time`` [s] the episode's limit, ``wait`` [s]
+    between retries (:func:`ordinary_steps`, ``robot_query`` and ``human_query``).
 
     Runs of ordinary steps up to each retry step; a retry step whose retries find no path is
     then one ordinary step (the human moves first, the robot's query sees it where it
@@ -243,7 +237,7 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
     r_step_wait = r_wait
     h_until_before = h_until
     while True:
-        if h_mode and not single:
+        if h_ask:
             until = max_time if max_time < h_until else h_until
         run = 1 if single else horizon - steps
         out = kernels.leap_ahead(
@@ -257,7 +251,7 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
             if not k:
                 h_until = h_until_before
                 break  # that step is an event for another reason
-            if h_due and h_mode == 2:
+            if h_due:
                 h_tries += 1
         if k:
             steps += k
@@ -277,31 +271,29 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
                 h_end, h_then = h_then, math.nan
         if single:
             single, r_step_wait = False, r_wait
+            if h_due:
+                until = max_time if max_time < h_until else h_until
             if not (steps < horizon and t < max_time):
                 break
             continue
         if not (steps < horizon and t < max_time):
             break  # the horizon or the time limit
         r_due = r_ask and t >= r_until
-        h_due = h_mode != 0 and t >= h_until
+        h_due = h_ask and t >= h_until
         if not (r_due or h_due):
             break  # an event before any retry
-        # The human moves first: its due retry, or its coast's step.
+        # The human moves first: a standing human's retry, else its coast's step.
         o1, o2 = hq1, hq2
         if h_due:
             d = kernels.arm_distance(
                 rarm[0], rarm[1], rarm[2], rarm[3], rarm[4], rq1, rq2,
                 harm[0], harm[1], harm[2], harm[3], harm[4], hq1, hq2,
             )  # fmt: skip
-            clear = d - radii[0] - radii[1] > h_clear
-            if h_mode == 2:
-                if not clear:
-                    break  # not clear: the human backs off another way
-                if quick.answer(h_query, rq1, rq2)[0] != quick.NO_GOAL:
-                    break  # the retry plans (or searches): an event
-            elif clear:
-                break  # on its retreat, clear: it retries, an event
-        if h_on:
+            if not d - radii[0] - radii[1] > h_clear:
+                break  # not clear: the human backs off another way
+            if quick.answer(h_query, rq1, rq2)[0] != quick.NO_GOAL:
+                break  # the retry plans (or searches): an event
+        elif h_on:
             hnext = hclock + h_dt
             if hnext >= h_end:
                 break  # its path ends in that step: an event here
@@ -311,12 +303,9 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
         single = True
         if r_due:
             r_step_wait = wait
-        if h_due and h_mode == 2:
+        if h_due:
             h_until_before, h_until = h_until, t + wait
             until = max_time if max_time < h_until else h_until
-        elif h_due:
-            h_until_before = h_until
-            until = max_time  # this step runs past the retry it waits to make
     return (steps, t, rclock, hclock, low, rq1, rq2, hq1, hq2, r_tries, r_until, ended, h_ended,
             h_tries, h_until)  # fmt: skip
 

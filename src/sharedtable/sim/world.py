@@ -344,7 +344,7 @@ class World:
                 wait = c.replan_wait_s
             else:
                 query = self.motion.retry_query(rob, hum)
-        if hum_coast.until_time_s < math.inf:
+        if hum_coast.until_time_s < math.inf and not hum_coast.advances:
             ask = getattr(self.human_motion, "retry_query", None)
             human_query = None if ask is None else ask(hum, rob)
         leap = ordinary_steps(
