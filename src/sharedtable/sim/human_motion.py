@@ -161,12 +161,12 @@ class BackOffHuman:
             return None
         if self.backoff_clock < backoff.duration - 1e-9:
             return None  # on its way
-        rest = self.motion.rest_goals(hum)
-        if not len(rest) or rest[0, 0] != hum.q[0] or rest[0, 1] != hum.q[1]:
-            return None  # not on a rest pose: the next retreat goes somewhere
         query = self.motion.retry_query(hum, rob)
         if query is None:
             return None
+        rest = self.motion.rest_goals(hum)
+        if not len(rest) or rest[0, 0] != hum.q[0] or rest[0, 1] != hum.q[1]:
+            return None  # not on a rest pose: the next retreat goes somewhere
         return query, max(self.motion.release_m, _CLEAR_M)
 
     def retried(self, hum: ArmMotion, times: int, retry_at_s: float) -> None:
