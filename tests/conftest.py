@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from sharedtable import kernels
 from sharedtable.conflicts import ConflictModel
 from sharedtable.layout import load_layout
 
@@ -23,3 +24,12 @@ def models(layouts):
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    """The kernels compiled (skips without numba, or with SHAREDTABLE_JIT=0)."""
+    pytest.importorskip("numba")
+    if not kernels.load():
+        pytest.skip("kernels kept interpreted (SHAREDTABLE_JIT=0)")
+    return kernels

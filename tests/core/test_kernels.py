@@ -8,7 +8,6 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -17,15 +16,6 @@ from sharedtable.board import Owner
 from sharedtable.geometry import arm_links, links_distance, segment_distance_to_links
 
 PY = kernels.interpreted  # the reference functions, never compiled
-
-
-@pytest.fixture(scope="module")
-def compiled():
-    """The kernels compiled (skips without numba, or with SHAREDTABLE_JIT=0)."""
-    pytest.importorskip("numba")
-    if not kernels.load():
-        pytest.skip("kernels kept interpreted (SHAREDTABLE_JIT=0)")
-    return kernels
 
 
 def _bits(x: float) -> int:

@@ -19,15 +19,6 @@ from sharedtable.sim.world import simulate_episode
 N = 96
 
 
-@pytest.fixture(scope="module")
-def compiled():
-    """The kernels compiled (skips without numba, or with SHAREDTABLE_JIT=0)."""
-    pytest.importorskip("numba")
-    if not kernels.load():
-        pytest.skip("kernels kept interpreted (SHAREDTABLE_JIT=0)")
-    return kernels
-
-
 def _random_q(arm, rng) -> np.ndarray:
     lim = arm.limits
     return lim[:, 0] + rng.random(2) * (lim[:, 1] - lim[:, 0])

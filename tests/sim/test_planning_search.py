@@ -20,15 +20,6 @@ from sharedtable.sim.planning.search import move_between, move_table
 PY = kernels.interpreted  # the reference functions, never compiled
 
 
-@pytest.fixture(scope="module")
-def compiled():
-    """The kernels compiled (skips without numba, or with SHAREDTABLE_JIT=0)."""
-    pytest.importorskip("numba")
-    if not kernels.load():
-        pytest.skip("kernels kept interpreted (SHAREDTABLE_JIT=0)")
-    return kernels
-
-
 def _problem(rng, n: int, density: float):
     """A random free map on an n x n grid of unit cells, banned edges, and virtual ends."""
     grid = config_grid(((0.0, n - 1.0), (0.0, n - 1.0)), n)
