@@ -1,5 +1,6 @@
-"""Where a simulated episode's time goes, counted: its planning queries by answer, a solved
-query's steps, the leaps, and the planning caches.
+"""Where a simulated episode's time goes, counted: its planning queries by answer (the quick
+answers without a search, then the planner's), a solved query's steps, the leaps and the
+retries they ran over, and the planning caches.
 
 Run: ``python benchmarks/episode_anatomy.py [--layout hard] [--robot task-oriented]
 [--human stochastic] [--seeds 32]``.
@@ -22,7 +23,7 @@ import time
 from sharedtable import kernels
 from sharedtable.layout import load_layout
 from sharedtable.sim import world
-from sharedtable.sim.planning import exact
+from sharedtable.sim.planning import exact, quick
 from sharedtable.sim.planning.cache import cache_stats
 from sharedtable.sim.world import simulate_episode
 
@@ -68,6 +69,18 @@ def main() -> None:
         return res
 
     exact.ExactGridPlanner._plan = plan_counted
+    quick_kinds, quick_time = collections.Counter(), collections.Counter()
+    first = quick.QuickAnswers.first
+    kind_names = {quick.NO_GOAL: "no goal", quick.STRAIGHT: "straight", quick.SEARCH: "search"}
+
+    def first_counted(self, *args):
+        t = time.perf_counter()
+        out = first(self, *args)
+        quick_time[kind_names[out[0]]] += time.perf_counter() - t
+        quick_kinds[kind_names[out[0]]] += 1
+        return out
+
+    quick.QuickAnswers.first = first_counted
     _counted(exact.ExactGridPlanner, "plan", "plan (cache included)", times, calls)
     for name in STEPS:
         _counted(exact.ExactGridPlanner, name, name, times, calls)
@@ -80,6 +93,8 @@ def main() -> None:
         out = ordinary(*args, **kwargs)
         leaps["ran ahead" if out is not None else "next step an event"] += 1
         leaps["steps leapt"] += 0 if out is None else out.steps
+        leaps["robot retries leapt"] += 0 if out is None else out.robot_retries
+        leaps["human retries leapt"] += 0 if out is None else out.human_retries
         return out
 
     world.ordinary_steps = ordinary_counted
@@ -99,6 +114,13 @@ def main() -> None:
         f"episode: {cpu / n * 1e3:.2f} ms of process time (wrappers included); "
         f"metrics digest {digest.hexdigest()[:12]}"
     )
+    print("quick answers by kind (QuickAnswers.first, one call per phase query):")
+    for kind, k in quick_kinds.most_common():
+        each = quick_time[kind] / k * 1e6
+        print(
+            f"  {kind:14s} {k / n:6.1f} per episode  {each:8.1f} us each  "
+            f"{quick_time[kind] / n * 1e3:6.2f} ms per episode"
+        )
     print("planning queries by answer (ExactGridPlanner._plan, cache misses):")
     for status, k in by_status.most_common():
         each = status_time[status] / k * 1e6
