@@ -34,7 +34,13 @@ from sharedtable.sim.trajectory import Trajectory
 
 
 class HumanMotionModel(Protocol):
-    """One control step of the simulated human arm."""
+    """One control step of the simulated human arm.
+
+    A model may also offer the leap its retries (optional, :class:`BackOffHuman` does):
+    ``retry_query(hum, rob)``, the question a retry at its coast's ``until_time_s`` asks
+    (:func:`~sharedtable.sim.leap.ordinary_steps`' ``human_query``, or None), and
+    ``retried(hum, times, retry_at_s)``, what the retries the leap ran over leave.
+    """
 
     def start_turn(self) -> None:
         """Forget per-turn state (a new action begins)."""
