@@ -271,8 +271,6 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
                 h_end, h_then = h_then, math.nan
         if single:
             single, r_step_wait = False, r_wait
-            if h_due:
-                until = max_time if max_time < h_until else h_until
             if not (steps < horizon and t < max_time):
                 break
             continue
