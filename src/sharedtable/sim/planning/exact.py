@@ -22,18 +22,16 @@ whole results are cached too: the robot re-plans the same blocked query every
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 
 import numpy as np
 
 from sharedtable import kernels
-from sharedtable.geometry import ArmGeometry
 from sharedtable.sim.planning import PlanResult, dense, search
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import StateChecker, segment_valid
-from sharedtable.sim.planning.grid import ConfigGrid, config_grid
+from sharedtable.sim.planning.grid import ConfigGrid, arm_grid
 from sharedtable.sim.planning.maps import GridMap, checker_rows_apart, grid_map, has_grid_map
 from sharedtable.sim.planning.quick import QuickAnswers
 from sharedtable.sim.planning.search import move_table
@@ -83,16 +81,6 @@ class _GridSearch:
             self.n, *self.graph, *self.tables, *self.seq(starts, start_w, goals, goal_w),
             float(goal[0]), float(goal[1]), *search.work_space(self.graph[2], self.compiled),
         )  # fmt: skip
-
-
-@functools.lru_cache(maxsize=8)
-def _arm_grid(arm: ArmGeometry, n: int) -> tuple[ConfigGrid, np.ndarray]:
-    """The ``n`` grid over ``arm``'s joint limits, and how far [rad] along each joint the
-    planner's search ends look for grid nodes: two cells (and a little)."""
-    lim = arm.limits
-    reach = 2.01 * ((lim[:, 1] - lim[:, 0]) / (n - 1))
-    reach.flags.writeable = False
-    return config_grid(tuple(map(tuple, lim)), n), reach
 
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
@@ -212,7 +200,7 @@ class ExactGridPlanner:
         ends = (start, goal)
         key = checker.key
         if not has_grid_map(key, self.grid):
-            grid = _arm_grid(checker.arm, self.grid)[0]
+            grid = arm_grid(checker.arm, self.grid)[0]
             near = (self._close(q, grid, checker) for q in ends)
             if checker_rows_apart(checker, self.grid, *near):
                 return None
@@ -258,7 +246,7 @@ class ExactGridPlanner:
 
     def _close(self, q, grid: ConfigGrid, checker) -> np.ndarray:
         """Grid nodes (increasing) within two cells of ``q`` (max-norm)."""
-        return grid.near(q, _arm_grid(checker.arm, self.grid)[1])
+        return grid.near(q, arm_grid(checker.arm, self.grid)[1])
 
     def _close_free(self, q, gm: GridMap, checker) -> np.ndarray:
         """Free grid nodes within two cells of ``q`` (max-norm)."""

@@ -148,6 +148,16 @@ def config_grid(limits: tuple[tuple[float, float], tuple[float, float]], n: int)
     return ConfigGrid(n, arrays[0], cell, *arrays[1:], (a, b), order)
 
 
+@functools.lru_cache(maxsize=8)
+def arm_grid(arm: ArmGeometry, n: int) -> tuple[ConfigGrid, np.ndarray]:
+    """The ``n`` grid over ``arm``'s joint limits, and how far [rad] along each joint the exact
+    planner's search ends look for grid nodes: two cells (and a little; read-only)."""
+    lim = arm.limits
+    reach = 2.01 * ((lim[:, 1] - lim[:, 0]) / (n - 1))
+    reach.flags.writeable = False
+    return config_grid(tuple(map(tuple, lim)), n), reach
+
+
 @dataclass(frozen=True, eq=False)
 class GridLinks:
     """An arm's link segments at every grid node, split by what they depend on.

@@ -31,7 +31,7 @@ import numpy as np
 
 from sharedtable import kernels
 from sharedtable.sim.planning import dense
-from sharedtable.sim.planning.grid import config_grid, grid_links
+from sharedtable.sim.planning.grid import arm_grid, grid_links
 
 NO_GOAL, STRAIGHT, SEARCH = 0, 1, 2  # what :func:`first_answer` finds
 _ROUND_OFF_M = 1e-9  # as :mod:`~sharedtable.sim.planning.collision` relaxes a start
@@ -215,12 +215,10 @@ kernels.register(globals(), ("answer",))
 def _arm_tables(arm, n: int) -> tuple:
     """An arm's joint limits [rad] and its ``n`` grid's tables as :func:`first_answer` takes
     them (read-only arrays, made once per process)."""
-    g = config_grid((arm.q1_limits, arm.q2_limits), n)
-    lim = arm.limits
-    reach = 2.01 * ((lim[:, 1] - lim[:, 0]) / (n - 1))  # the planner's near reach
+    g, reach = arm_grid(arm, n)  # the planner's own grid and near reach
     axes = np.ascontiguousarray(np.stack(g.axes))
     cell = g.cell.copy()
-    for arr in (reach, axes, cell):
+    for arr in (axes, cell):
         arr.flags.writeable = False
     (lo0, hi0), (lo1, hi1) = arm.q1_limits, arm.q2_limits
     limits = (float(lo0), float(hi0), float(lo1), float(hi1))
