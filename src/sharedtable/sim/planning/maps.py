@@ -366,23 +366,9 @@ def walls_between(n, p0, d1, sq, obstacles, a, b) -> bool:
     distance of :func:`sharedtable.kernels.distances_to_links`). The nodes ``a`` and ``b``
     are apart when no free row of ``a``'s lies between the same two walls as a free row of
     ``b``'s."""
-    blocked = np.zeros(n, dtype=np.bool_)
-    for o in obstacles:
-        for i in range(n):
-            px, py, ux, uy, ua = p0[0, i], p0[1, i], d1[0, i], d1[1, i], sq[i]
-            d = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0], o[1], o[2], o[3], o[4])
-            x = kernels.segment_distance_pre(px, py, ux, uy, ua, o[5], o[6], o[7], o[8], o[9])
-            if not (x if x < d else d) - o[10] >= o[11]:
-                blocked[i] = True
-    side = np.empty(n, dtype=np.int64)  # a free row's walls before it; -1: a wall
-    walls = 0
-    for i in range(n):
-        if blocked[i]:
-            walls += 1
-            side[i] = -1
-        else:
-            side[i] = walls
-    seen = np.zeros(n + 1, dtype=np.bool_)
+    side = np.empty(n, dtype=np.int64)
+    walls = wall_sides(p0, d1, sq, obstacles, 0, n - 1, side)
+    seen = np.zeros(walls + 1, dtype=np.bool_)
     for x in a:
         if side[x // n] >= 0:
             seen[side[x // n]] = True
@@ -392,7 +378,30 @@ def walls_between(n, p0, d1, sq, obstacles, a, b) -> bool:
     return True
 
 
-kernels.register(globals(), ("walls_between",))
+def wall_sides(p0, d1, sq, obstacles, lo, hi, side) -> int:
+    """Into ``side`` (``hi - lo + 1``,): for each grid row ``lo .. hi`` (its link 1, as
+    :func:`walls_between` takes it) -1 if it is a wall, else how many walls lie between row
+    ``lo`` and it; returns how many walls there are (a kernel, the rule and floats of
+    :func:`walls_between`)."""
+    walls = 0
+    for i in range(lo, hi + 1):
+        px, py, ux, uy, ua = p0[0, i], p0[1, i], d1[0, i], d1[1, i], sq[i]
+        wall = False
+        for k in range(len(obstacles)):
+            o = obstacles[k]
+            d = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0], o[1], o[2], o[3], o[4])
+            x = kernels.segment_distance_pre(px, py, ux, uy, ua, o[5], o[6], o[7], o[8], o[9])
+            if not (x if x < d else d) - o[10] >= o[11]:
+                wall = True
+        if wall:
+            walls += 1
+            side[i - lo] = -1
+        else:
+            side[i - lo] = walls
+    return walls
+
+
+kernels.register(globals(), ("walls_between", "wall_sides"))
 
 
 def _walls(key: tuple[Constraint, ...], n: int) -> tuple[list[int], frozenset[int]]:

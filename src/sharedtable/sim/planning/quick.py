@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from sharedtable import kernels
-from sharedtable.sim.planning import dense
+from sharedtable.sim.planning import dense, maps
 from sharedtable.sim.planning.grid import arm_grid, grid_links
 
 NO_GOAL, STRAIGHT, SEARCH = 0, 1, 2  # what :func:`first_answer` finds
@@ -94,21 +94,7 @@ def ends_apart(n, p0, d1, sq, obstacles, a0, a1, b0, b1) -> bool:
     lo = a0 if a0 < b0 else b0
     hi = a1 if a1 > b1 else b1
     side = np.empty(hi - lo + 1, dtype=np.int64)  # a free row's walls before it; -1: a wall
-    walls = 0
-    for i in range(lo, hi + 1):
-        px, py, ux, uy, ua = p0[0, i], p0[1, i], d1[0, i], d1[1, i], sq[i]
-        wall = False
-        for k in range(len(obstacles)):
-            o = obstacles[k]
-            d = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0], o[1], o[2], o[3], o[4])
-            x = kernels.segment_distance_pre(px, py, ux, uy, ua, o[5], o[6], o[7], o[8], o[9])
-            if not (x if x < d else d) - o[10] >= o[11]:
-                wall = True
-        if wall:
-            walls += 1
-            side[i - lo] = -1
-        else:
-            side[i - lo] = walls
+    walls = maps.wall_sides(p0, d1, sq, obstacles, lo, hi, side)
     seen = np.zeros(walls + 1, dtype=np.bool_)
     for i in range(a0, a1 + 1):
         if side[i - lo] >= 0:
