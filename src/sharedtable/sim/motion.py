@@ -190,6 +190,7 @@ class MotionPlanner:
         self.geometry = geometry
         self.config = config
         self.release_m = config.resume_distance_m if release_m is None else release_m
+        self.keep_out_m = self.release_m + 0.005  # [m] the robot's keep-out of the resting human
         self.planner = planner
         self.rng = rng
         self.replans = 0
@@ -198,12 +199,6 @@ class MotionPlanner:
         # (the exact planner: :mod:`~sharedtable.sim.planning.quick`).
         quick = getattr(planner, "quick_answers", None)
         self.quick = quick() if quick is not None else None
-
-    def checker(self, ag: ArmMotion, other: Body):
-        """The obstacle constraint of ``ag``'s next motion (``other``: the body it avoids; the
-        robot's is always the human arm)."""
-        robot = ag.owner is Owner.ROBOT  # never plan into a stop against the human at rest
-        return self._constraint(ag, other, self.config.planning_margin_for(robot), robot)
 
     def _constraint(self, ag: ArmMotion, other: Body, margin: float, keep_out: bool):
         """``ag`` clear of ``other`` by ``margin`` [m] (and, with ``keep_out``, of ``other``'s
@@ -217,7 +212,7 @@ class MotionPlanner:
         """``ag`` clear of ``other`` at rest by the release clearance (+5 mm); built once per
         process (:func:`~sharedtable.sim.planning.collision.obstacle_checker`: a checker is a
         pure function of its key)."""
-        return obstacle_checker(ag.arm, other.arm, other.rest, self.release_m + 0.005)
+        return obstacle_checker(ag.arm, other.arm, other.rest, self.keep_out_m)
 
     def goal_configs(self, ag: ArmMotion) -> np.ndarray:
         """IK goals for the agent's current phase, preferred branch first, one per row (k, 2)
@@ -283,7 +278,7 @@ class MotionPlanner:
             keep_q = other.rest if keep_out else None
             kind, first, relaxed = quick.first(
                 ag.arm, ag.q, other.arm, other.q, margin, np.asarray(goals, dtype=float),
-                keep_q, self.release_m + 0.005,
+                keep_q, self.keep_out_m,
             )  # fmt: skip
             self.planning_time_s += time.perf_counter() - t0
             if kind == STRAIGHT:
@@ -294,6 +289,12 @@ class MotionPlanner:
         checker = self._constraint(ag, other, margin, keep_out)
         res = self.first_path(ag.q, goals, checker)
         return (res.path if res is not None and res.ok else None), checker.margin
+
+    def _phase_margin(self, ag: ArmMotion) -> tuple[float, bool]:
+        """A phase query's margin [m], and whether it keeps out of the other arm's rest pose
+        (the robot's do: it never plans into a stop against the human at rest)."""
+        robot = ag.owner is Owner.ROBOT
+        return self.config.planning_margin_for(robot), robot
 
     def retry_query(self, ag: ArmMotion, other: Body) -> tuple | None:
         """``ag``'s phase query with ``other``'s configuration left open, as the leap asks it
@@ -307,17 +308,14 @@ class MotionPlanner:
         goals = self.goal_configs(ag)
         if not len(goals):
             return None
-        robot = ag.owner is Owner.ROBOT
-        margin = self.config.planning_margin_for(robot)
-        keep_q = other.rest if robot else None
-        return quick.query(ag.arm, ag.q, other.arm, margin, goals, keep_q, self.release_m + 0.005)
+        margin, keep_out = self._phase_margin(ag)
+        keep_q = other.rest if keep_out else None
+        return quick.query(ag.arm, ag.q, other.arm, margin, goals, keep_q, self.keep_out_m)
 
     def plan_phase(self, ag: ArmMotion, other: Body, now: float) -> bool:
         """Plan ``ag``'s current moving phase; on failure schedule a retry at ``now`` +
         ``replan_wait_s``."""
-        robot = ag.owner is Owner.ROBOT  # never plan into a stop against the human at rest
-        margin = self.config.planning_margin_for(robot)
-        path, _ = self.path_around(ag, other, self.goal_configs(ag), margin, robot)
+        path, _ = self.path_around(ag, other, self.goal_configs(ag), *self._phase_margin(ag))
         if path is None:
             self.failed(ag, now + self.config.replan_wait_s)
             return False
