@@ -37,6 +37,7 @@ round-off; otherwise the step's clearance is computed exactly
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -170,8 +171,8 @@ def ordinary_steps(
     if robot_query is None and human_query is None:
         out = kernels.leap_ahead(*args)
     else:
-        r_query = _NO_QUERY if robot_query is None else robot_query
-        h_query, h_clear = (_NO_QUERY, math.inf) if human_query is None else human_query
+        r_query = _no_query() if robot_query is None else robot_query
+        h_query, h_clear = (_no_query(), math.inf) if human_query is None else human_query
         out = leap_chained(
             *args, max_time_s, robot_query is not None, r_query, human_query is not None,
             h_query, hc.until_time_s, h_clear, query_wait_s,
@@ -199,8 +200,10 @@ def ordinary_steps(
     )
 
 
-def _dummy_query() -> tuple:
-    """A query of the right types for a kernel argument that is not asked (never read)."""
+@functools.cache
+def _no_query() -> tuple:
+    """A query of the right types for a kernel argument that is not asked (never read; made
+    on first use, not at import)."""
     arm = ArmGeometry((0.0, 0.0), 0.0, 0.5, 0.5, 0.05)
     goals = np.zeros((1, 2))
     goals.flags.writeable = False
@@ -309,4 +312,3 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
 
 
 kernels.register(globals(), ("leap_chained",))
-_NO_QUERY = _dummy_query()
