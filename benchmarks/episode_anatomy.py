@@ -30,18 +30,30 @@ from sharedtable.sim.world import simulate_episode
 STEPS = ("_grid_path", "_shortcut", "_relax", "_cut_corners", "_visible", "_segments_valid")
 
 
-def _counted(owner, name: str, label: str, times: collections.Counter, calls: collections.Counter):
-    """Wrap ``owner.name`` by a counter of its calls and their perf_counter time [s]."""
+def _counted(owner, name: str, label, times: collections.Counter, calls: collections.Counter):
+    """Wrap ``owner.name`` by a counter of its calls and their perf_counter time [s], under
+    ``label``, or under ``label(result)`` when it is a function (calls counted by answer)."""
     original = getattr(owner, name)
 
     def wrapped(*args, **kwargs):
         t = time.perf_counter()
         out = original(*args, **kwargs)
-        times[label] += time.perf_counter() - t
-        calls[label] += 1
+        key = label(out) if callable(label) else label
+        times[key] += time.perf_counter() - t
+        calls[key] += 1
         return out
 
     setattr(owner, name, wrapped)
+
+
+def _print_by_answer(title: str, calls: collections.Counter, times: collections.Counter, n: int):
+    """One line per answer: calls, time per call [us] and time per episode [ms]."""
+    print(title)
+    for answer, k in calls.most_common():
+        print(
+            f"  {answer:14s} {k / n:6.1f} per episode  {times[answer] / k * 1e6:8.1f} us each  "
+            f"{times[answer] / n * 1e3:6.2f} ms per episode"
+        )
 
 
 def main() -> None:
@@ -59,28 +71,10 @@ def main() -> None:
 
     times, calls = collections.Counter(), collections.Counter()
     by_status, status_time = collections.Counter(), collections.Counter()
-    plan = exact.ExactGridPlanner._plan
-
-    def plan_counted(self, start, goal, checker):
-        t = time.perf_counter()
-        res = plan(self, start, goal, checker)
-        status_time[res.status] += time.perf_counter() - t
-        by_status[res.status] += 1
-        return res
-
-    exact.ExactGridPlanner._plan = plan_counted
+    _counted(exact.ExactGridPlanner, "_plan", lambda res: res.status, status_time, by_status)
     quick_kinds, quick_time = collections.Counter(), collections.Counter()
-    first = quick.QuickAnswers.first
     kind_names = {quick.NO_GOAL: "no goal", quick.STRAIGHT: "straight", quick.SEARCH: "search"}
-
-    def first_counted(self, *args):
-        t = time.perf_counter()
-        out = first(self, *args)
-        quick_time[kind_names[out[0]]] += time.perf_counter() - t
-        quick_kinds[kind_names[out[0]]] += 1
-        return out
-
-    quick.QuickAnswers.first = first_counted
+    _counted(quick.QuickAnswers, "first", lambda out: kind_names[out[0]], quick_time, quick_kinds)
     _counted(exact.ExactGridPlanner, "plan", "plan (cache included)", times, calls)
     for name in STEPS:
         _counted(exact.ExactGridPlanner, name, name, times, calls)
@@ -114,20 +108,14 @@ def main() -> None:
         f"episode: {cpu / n * 1e3:.2f} ms of process time (wrappers included); "
         f"metrics digest {digest.hexdigest()[:12]}"
     )
-    print("quick answers by kind (QuickAnswers.first, one call per phase query):")
-    for kind, k in quick_kinds.most_common():
-        each = quick_time[kind] / k * 1e6
-        print(
-            f"  {kind:14s} {k / n:6.1f} per episode  {each:8.1f} us each  "
-            f"{quick_time[kind] / n * 1e3:6.2f} ms per episode"
-        )
-    print("planning queries by answer (ExactGridPlanner._plan, cache misses):")
-    for status, k in by_status.most_common():
-        each = status_time[status] / k * 1e6
-        print(
-            f"  {status:14s} {k / n:6.1f} per episode  {each:8.1f} us each  "
-            f"{status_time[status] / n * 1e3:6.2f} ms per episode"
-        )
+    _print_by_answer(
+        "quick answers by kind (QuickAnswers.first, one call per phase query):",
+        quick_kinds, quick_time, n,
+    )  # fmt: skip
+    _print_by_answer(
+        "planning queries by answer (ExactGridPlanner._plan, cache misses):",
+        by_status, status_time, n,
+    )  # fmt: skip
     print("calls and time per episode:")
     for label, k in calls.most_common():
         print(
