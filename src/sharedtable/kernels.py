@@ -259,7 +259,8 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
     ``r_wait``: > 0 when such a retry fails at once and is rescheduled that much later [s] (an
     ordinary step), else a retry is an event. ``r_then``: the end [s] (minus the tolerance) of
     the dwell the robot's path runs into at its end, which is then ordinary: the robot stands
-    at the path's last point, its clock from 0 (NaN: the path's end is an event); ``h_then``
+    at the path's last point, its clock from 0 (inf: it waits, its clock stopped where the path
+    ended it; NaN: the path's end is an event); ``h_then``
     likewise for the human, whose step onto its path's last point has its clearance computed
     exactly (the human moves before the monitor observes).
 
@@ -316,10 +317,18 @@ def run_ahead(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, h_o
             n = len(rpath[0])
             rq1, rq2 = rpath[1][n - 1], rpath[2][n - 1]
             r_on, ended = False, True
-            rnext, r_end, r_then = 0.0, r_then, math.nan
+            if r_then == math.inf:  # waiting: the clock stays where the path ended it
+                r_dt = 0.0
+            else:
+                rnext = 0.0
+            r_end, r_then = r_then, math.nan
         if h_ends:  # likewise the human (standing where its clearance was just computed)
             h_on, h_ended = False, True
-            hnext, h_end, h_then = 0.0, h_then, math.nan
+            if h_then == math.inf:
+                h_dt = 0.0
+            else:
+                hnext = 0.0
+            h_end, h_then = h_then, math.nan
         steps += 1
         t += dt
         hclock, rclock = hnext, rnext

@@ -193,8 +193,9 @@ def brute_force(
 ):
     """The rules of :func:`ordinary_steps`, one step at a time, every clearance computed (with
     ``wait`` > 0 the robot's retries fail at once, each rescheduled ``wait`` later; with a
-    dwell ``then`` [s] its path's end runs into that dwell, at the path's last point, and
-    ``h_then`` likewise the human's, which moves before the clearance is measured)."""
+    dwell ``then`` [s] its path's end runs into that dwell, at the path's last point (inf: it
+    waits there, its clock stopped), and ``h_then`` likewise the human's, which moves before
+    the clearance is measured)."""
     lo = max(band[0], rc.above_clearance_m, hc.above_clearance_m)
     until = (
         min(max_t, hc.until_time_s) if wait > 0 else min(max_t, rc.until_time_s, hc.until_time_s)
@@ -202,12 +203,13 @@ def brute_force(
     rclock, hclock, rq, low, steps = rc.clock_s, hc.clock_s, rob.q, math.inf, 0
     retry_at, retries, r_traj, r_end, ended = rc.until_time_s, 0, rc.traj, rc.end_s, False
     h_traj, h_end, h_ended, hq = hc.traj, hc.end_s, False, hum.q
+    r_adv, h_adv = rc.advances, hc.advances
     while steps < horizon and t < until:
         retry = t >= retry_at
-        hn = hclock + dt if hc.advances else hclock
-        rn = rclock + dt if rc.advances else rclock
-        ends = rc.advances and rn >= r_end - 1e-9
-        h_ends = hc.advances and hn >= h_end - 1e-9
+        hn = hclock + dt if h_adv else hclock
+        rn = rclock + dt if r_adv else rclock
+        ends = r_adv and rn >= r_end - 1e-9
+        h_ends = h_adv and hn >= h_end - 1e-9
         if (h_ends and (h_then is None or not h_traj)) or (ends and (then is None or not r_traj)):
             break
         hq_next = hq
@@ -219,17 +221,12 @@ def brute_force(
         low = min(low, c)
         if retry:
             retries, retry_at = retries + 1, t + wait
-        if ends:
-            rq, r_traj, rn, r_end, then, ended = (
-                r_traj.at(r_traj.duration),
-                None,
-                0.0,
-                then,
-                None,
-                True,
-            )
-        if h_ends:  # standing at its path's last point, dwelling, its clock from 0
-            h_traj, hn, h_end, h_then, h_ended = None, 0.0, h_then, None, True
+        if ends:  # at its path's last point, dwelling with its clock from 0, or waiting
+            rq, r_traj, r_end, then, ended = r_traj.at(r_traj.duration), None, then, None, True
+            r_adv, rn = (False, rn) if r_end == math.inf else (True, 0.0)
+        if h_ends:  # likewise the human
+            h_traj, h_end, h_then, h_ended = None, h_then, None, True
+            h_adv, hn = (False, hn) if h_end == math.inf else (True, 0.0)
         steps, t, hclock, rclock, hq = steps + 1, t + dt, hn, rn, hq_next
         if r_traj:
             rq = r_traj.at(rclock)
@@ -359,9 +356,10 @@ def test_a_leap_runs_over_the_humans_path_end_into_its_dwell():
     """Seeded scenarios built to reach it: the human near the end of a path between poses
     over cells, the robot standing still, dwelling or on a path, a band no step leaves. The
     leap runs over the human's path end into its dwell (at the path's last point, its clock
-    from 0) exactly as the rules step by step do, and without ``then_dwell_s`` it stops there."""
+    from 0) or into waiting there (``then_dwell_s`` inf: its clock stopped at the path's end)
+    exactly as the rules step by step do, and without ``then_dwell_s`` it stops there."""
     rng = np.random.default_rng(38)
-    ended = 0
+    ended, waited = 0, 0
     for k in range(200):
         dt = (0.02, 0.013)[k % 2]
         cells = [CELLS[int(i)] for i in rng.integers(len(CELLS), size=4)]
@@ -382,7 +380,7 @@ def test_a_leap_runs_over_the_humans_path_end_into_its_dwell():
         if rc is STILL:  # the band's low end at the path end's own clearance, either side
             end_c = arm_clearance(ROBOT, rq, HUMAN, htraj.at(htraj.duration))
             band = (end_c + (1e-12, -1e-12)[k // 3 % 2], math.inf)
-        for then in (h_then, None):
+        for then in (h_then, math.inf, None):
             got = ordinary_steps(rob, rc, hum, hc, band, math.inf, START_S, dt, 60.0, None,
                                  0.0, None, then)  # fmt: skip
             want = brute_force(rob, rc, hum, hc, band, math.inf, START_S, dt, 60.0, 4096, 0.0,
@@ -394,9 +392,12 @@ def test_a_leap_runs_over_the_humans_path_end_into_its_dwell():
             assert (got.robot_q, got.human_q, got.human_path_ended) == (want[8], want[10], want[9])
             assert got.min_clearance_m == want[4]
             ended += got.human_path_ended
+            if then == math.inf and got.human_path_ended:
+                waited += 1
+                assert got.human_clock_s >= htraj.duration - 1e-9  # stopped at the path's end
             if then is None:
                 assert not got.human_path_ended
-    assert 100 < ended < 200  # the sharp bands stop some at the path's end
+    assert 200 < ended < 400 and 100 < waited < 200  # sharp bands stop some at the end
 
 
 def clearances(rob, rc, hum, hc, t, dt, max_t) -> list[float]:

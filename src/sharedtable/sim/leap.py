@@ -268,9 +268,13 @@ def leap_chained(rarm, rpath, r_on, rclock, r_dt, r_end, rq1, rq2, harm, hpath, 
                     min_seen = least
             if r_ended:  # into the dwell after the robot's path (as run_ahead goes on)
                 r_on, ended = False, True
+                if r_then == math.inf:  # waiting: its clock stopped
+                    r_dt = 0.0
                 r_end, r_then = r_then, math.nan
             if h_end_now:  # likewise the human
                 h_on, h_ended = False, True
+                if h_then == math.inf:
+                    h_dt = 0.0
                 h_end, h_then = h_then, math.nan
         if single:
             single, r_step_wait = False, r_wait

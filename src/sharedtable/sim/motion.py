@@ -422,19 +422,24 @@ class PhaseMachine:
 
     def then_dwell_s(self, ag: ArmMotion) -> float | None:
         """[s] the dwell of the phase ``ag``'s path runs into at its end when that end neither
-        plans nor releases (reach -> grasp, carry -> release), else None."""
+        plans nor releases (reach -> grasp, carry -> release), ``math.inf`` for the retract of
+        an arm whose action is done (it then waits: nothing planned, released or changed for
+        the turn, its clock stopped at the path's end), else None."""
         if ag.phase is Phase.REACH:
             return self.config.grasp_dwell_s
         if ag.phase is Phase.CARRY:
             return self.config.release_dwell_s
+        if ag.phase is Phase.RETRACT and ag.released:
+            return math.inf
         return None
 
     def coasted_into_dwell(
         self, ag: ArmMotion, other: Body, now: float, clock_s: float, q: tuple[float, float]
     ) -> None:
         """The world jumped over ``ag``'s path's end (:meth:`then_dwell_s`): the phase done as
-        :meth:`advance` does it (nothing planned), then the dwell's clock [s] after the jump,
-        with ``ag`` at its path's last point ``q`` [rad]."""
+        :meth:`advance` does it (nothing planned), then the dwell's clock [s] after the jump
+        (waiting: the clock the path ended with), with ``ag`` at its path's last point ``q``
+        [rad]."""
         self._phase_done(ag, other, now)
         ag.clock = clock_s
         ag.q = q
