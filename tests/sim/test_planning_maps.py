@@ -285,6 +285,34 @@ def test_row_bounded_distances_give_the_full_maps(arms, owner, u0, u1, margins):
     assert np.all(pd.elbow_bound[done] <= np.min(pd._link2[done], axis=1, initial=np.inf))
 
 
+@settings(max_examples=30, deadline=None)
+@given(
+    st.sampled_from(list(Owner)),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 0.12),
+)
+def test_rows_traced_along_give_the_full_maps(arms, owner, u0, u1, margin):
+    """The map's kernel (``and_free_nodes``, interpreted: the reference code) traces each row
+    whose link-2 distances are not known, a node deciding its neighbours while its distance
+    clears or misses the margin by their steps: bit for bit the mask of every node's
+    distance, and no row's distances are kept."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+    lim = other.limits
+    q_other = (lim[0, 0] + u0 * (lim[0, 1] - lim[0, 0]), lim[1, 0] + u1 * (lim[1, 1] - lim[1, 0]))
+    full = full_grid_distances(arm, other, q_other) - (arm.radius + other.radius)
+    pd = PoseDistances(arm, other, q_other, N)
+    out = np.ones(N * N, dtype=bool)
+    p0, d1, a = pd._links.link2
+    kernels.interpreted["and_free_nodes"](
+        N, pd.link1, pd.elbow_bound, pd._radii, margin, pd._done, pd._link2, p0, d1, a,
+        pd._obstacle, pd._node_step_m, out,
+    )  # fmt: skip
+    assert np.array_equal(out, full >= margin)
+    assert not pd._done.any()
+
+
 def test_row_bound_spares_most_rows(arms):
     g, robot, human = arms
     rng = np.random.default_rng(9)

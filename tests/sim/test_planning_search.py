@@ -347,6 +347,41 @@ def test_compiled_visible_nodes_are_the_interpreted_ones(compiled, arms):
     assert 0.2 < seen.mean() < 0.98
 
 
+def test_compiled_grid_path_gives_the_interpreted_paths(compiled, arms, monkeypatch):
+    """The exact planner's grid path after the map in one kernel (``exact.grid_chain``): the
+    interpreted steps' paths, bit for bit, or none where they find none, on seeded blocked
+    queries of both arms (clipping edges repaired among them)."""
+    from sharedtable.sim.planning import exact
+
+    g, robot, human = arms
+    rng = np.random.default_rng(41)
+    rest = ArmObstacleChecker(robot, human, g.rest_configuration(Owner.HUMAN), 0.095)
+    cases = [(np.asarray(s), np.asarray(e), c) for s, e, c in _blocked(robot, human, rest, rng, 60)]
+    while len(cases) < 120:
+        chk = ArmObstacleChecker(human, robot, _random_q(robot, rng), 0.0)
+        start, goal = _random_q(human, rng), _random_q(human, rng)
+        if chk.valid(*start) and chk.valid(*goal) and not chk.segment_valid(start, goal, 0.02):
+            cases.append((np.asarray(start), np.asarray(goal), chk))
+    planner = ExactGridPlanner()
+    bans = []
+    ban = exact._GridSearch.ban
+    monkeypatch.setattr(
+        exact._GridSearch, "ban", lambda self, a, b: bans.append(a) or ban(self, a, b)
+    )
+    compiled._LOADED["compiled"] = False
+    try:
+        clear_caches()
+        expected = [planner._grid_path(*case) for case in cases]
+    finally:
+        compiled._LOADED["compiled"] = True
+    clear_caches()
+    got = [planner._grid_path(*case) for case in cases]
+    for a, b in zip(got, expected, strict=True):
+        assert (a is None and b is None) or np.array_equal(a, b)
+    solved = sum(b is not None for b in expected)
+    assert 60 < solved < len(cases) and bans  # some none, some repaired
+
+
 def _blocked(robot, human, rest, rng, n):
     """Seeded queries of the robot that need a grid search (the straight line blocked)."""
     out = []
@@ -407,9 +442,11 @@ def test_compiled_labels_are_ndimages(compiled):
     assert max(counts) > 50 and 0 in counts
 
 
-def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
-    """The rows' elbow bounds and the maps' node slack bounds, compiled, are numpy's floats
-    (seeded obstacle poses and margins, some rows' link-2 distances computed, some not)."""
+def test_compiled_maps_give_numpys_masks_and_bounds_below(compiled, arms):
+    """The maps compiled have numpy's free nodes and its rows' elbow bounds (the same floats),
+    and node slack bounds no higher than numpy's: the compiled map traces the rows whose
+    link-2 distances numpy computes, so it keeps none of them and bounds their nodes by the
+    elbow bound (seeded obstacle poses and margins)."""
     g, robot, human = arms
     rng = np.random.default_rng(34)
     rest = (robot, human, tuple(map(float, g.rest_configuration(Owner.HUMAN))), 0.095)
@@ -422,8 +459,8 @@ def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
     def bounds():
         clear_caches()
         maps = [_compute_grid_map(key, 96) for key in keys]  # computes some rows' link 2
-        return [(m.slack_bound, [pose_distances(*c[:3], 96).elbow_bound for c in m.constraints])
-                for m in maps]  # fmt: skip
+        return [(m.slack_bound, [pose_distances(*c[:3], 96).elbow_bound for c in m.constraints],
+                 m.free) for m in maps]  # fmt: skip
 
     compiled._LOADED["compiled"] = False
     try:
@@ -431,11 +468,15 @@ def test_compiled_slack_bounds_give_numpys_floats(compiled, arms):
     finally:
         compiled._LOADED["compiled"] = True
     got = bounds()
-    for (slack, elbows), (slack_np, elbows_np) in zip(got, expected, strict=True):
-        assert np.array_equal(slack, slack_np)
+    looser = 0
+    for (slack, elbows, free), (slack_np, elbows_np, free_np) in zip(got, expected, strict=True):
+        assert np.array_equal(free, free_np)
+        assert np.all(slack <= slack_np)
+        looser += int(np.sum(slack < slack_np))
         assert all(np.array_equal(a, b) for a, b in zip(elbows, elbows_np, strict=True))
+    assert looser  # numpy computed some rows' link-2 distances, which bound their nodes closer
     # The kernels interpreted give the same floats (a few poses: they are slow so).
-    for key, (_, elbows_np) in list(zip(keys, expected, strict=True))[:4]:
+    for key, (_, elbows_np, _) in list(zip(keys, expected, strict=True))[:4]:
         d = pose_distances(*key[0][:3], 96)
         (ex, ey), _, _ = d._links.link2
         out = np.empty(96)

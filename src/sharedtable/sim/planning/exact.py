@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from sharedtable import kernels
-from sharedtable.sim.planning import PlanResult, dense, search
+from sharedtable.sim.planning import PlanResult, dense, quick, search
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.collision import StateChecker, segment_valid
 from sharedtable.sim.planning.grid import ConfigGrid, arm_grid
@@ -81,6 +81,155 @@ class _GridSearch:
             self.n, *self.graph, *self.tables, *self.seq(starts, start_w, goals, goal_w),
             float(goal[0]), float(goal[1]), *search.work_space(self.graph[2], self.compiled),
         )  # fmt: skip
+
+
+def _reset_search(free, g, pred, closed, shut, to_goal) -> None:
+    """:func:`~sharedtable.sim.planning.search.work_space`'s filling of the search state, in
+    place (a kernel)."""
+    g[:] = math.inf
+    pred[:] = -1
+    closed[:] = False
+    for k in range(len(free)):
+        shut[k] = not free[k]
+    to_goal[:] = math.inf
+
+
+def _near_free(n, axes, x0, x1, reach, cell, free):
+    """The free grid nodes within ``reach`` [rad] of ``(x0, x1)`` along each joint, increasing
+    (:meth:`~sharedtable.sim.planning.grid.ConfigGrid.near` masked by ``free``; a kernel)."""
+    a0, a1 = quick.near_rows(axes[0], x0, reach[0], cell[0], n)
+    b0, b1 = quick.near_rows(axes[1], x1, reach[1], cell[1], n)
+    out = [0] * 0
+    for i in range(a0, a1 + 1):
+        for j in range(b0, b1 + 1):
+            if free[i * n + j]:
+                out.append(i * n + j)
+    return out
+
+
+def _share_a_component(labels, a, b) -> bool:
+    """:meth:`~sharedtable.sim.planning.maps.GridMap.connected` of two node lists."""
+    for x in a:
+        for y in b:
+            if labels[x] == labels[y]:
+                return True
+    return False
+
+
+def _seen_from(arm, limits, obstacles, q0, q1, s_q, cand, n, axes, bound, step, inside, sure):
+    """The nodes of ``cand`` that ``(q0, q1)`` sees in a straight valid line
+    (:meth:`ExactGridPlanner._visible`, compiled: :func:`~sharedtable.sim.planning.dense.
+    visible_nodes` on them)."""
+    nodes = np.empty((len(cand), 2))
+    bounds = np.empty(len(cand))
+    for k in range(len(cand)):
+        nodes[k, 0], nodes[k, 1] = axes[0][cand[k] // n], axes[1][cand[k] % n]
+        bounds[k] = bound[cand[k]]
+    ok = np.empty(len(cand), dtype=np.bool_)
+    dense.visible_nodes(arm, limits, obstacles, q0, q1, s_q, nodes, bounds, step, inside, sure,
+                        ok)  # fmt: skip
+    out = [0] * 0
+    for k in range(len(cand)):
+        if ok[k]:
+            out.append(cand[k])
+    return out
+
+
+def _links(n, axes, nodes, q0, q1):
+    """The lengths [rad] of the links from ``(q0, q1)`` to ``nodes`` (numpy.linalg.norm's
+    floats)."""
+    w = np.empty(len(nodes))
+    for k in range(len(nodes)):
+        dx, dy = axes[0][nodes[k] // n] - q0, axes[1][nodes[k] % n] - q1
+        w[k] = math.sqrt(dx * dx + dy * dy)
+    return w
+
+
+def grid_chain(n, axes, cell, reach, free, labels, bound, arm, limits, obstacles, ra, dobs,
+               dradii, dmargins, dlim, s0, s1, s_slack, g0, g1, g_slack, step, inside, sure,
+               moves, lengths, banned, g, pred, closed, shut, to_goal, repairs):  # fmt: skip
+    """:meth:`ExactGridPlanner._grid_path` after the map, in one kernel: the grid nodes of
+    the verified grid path from ``(s0, s1)`` to ``(g0, g1)`` [rad] (their slacks ``s_slack``,
+    ``g_slack`` [m]), in order; empty: none. The same steps and floats: the free nodes near
+    each end and the component test (``labels``), the nodes each end sees (``bound`` the
+    map's slack bounds; ``arm``, ``limits``, ``obstacles`` as
+    :func:`~sharedtable.sim.planning.dense.visible_nodes` takes them) and the test again, the
+    search (:func:`~sharedtable.sim.planning.search.grid_astar`; ``moves``, ``lengths``,
+    the bans ``banned`` and the state ``g`` .. ``to_goal`` as it takes them, filled here:
+    :func:`~sharedtable.sim.planning.search.kept_arrays`), then at most
+    ``repairs`` rounds of the dense check of the path's edges (``ra`` .. ``dlim`` as
+    :func:`~sharedtable.sim.planning.dense.segments_valid` takes them) and the repair of
+    each clipping edge."""
+    none = [0] * 0
+    banned[:] = 0
+    close_s = _near_free(n, axes, s0, s1, reach, cell, free)
+    close_g = _near_free(n, axes, g0, g1, reach, cell, free)
+    if not (len(close_s) and len(close_g) and _share_a_component(labels, close_s, close_g)):
+        return none
+    near_s = _seen_from(arm, limits, obstacles, s0, s1, s_slack, close_s, n, axes, bound, step,
+                        inside, sure)  # fmt: skip
+    near_g = _seen_from(arm, limits, obstacles, g0, g1, g_slack, close_g, n, axes, bound, step,
+                        inside, sure)  # fmt: skip
+    if not (len(near_s) and len(near_g) and _share_a_component(labels, near_s, near_g)):
+        return none
+    starts, goals = np.array(near_s), np.array(near_g)
+    start_w, goal_w = _links(n, axes, starts, s0, s1), _links(n, axes, goals, g0, g1)
+    one, zero = np.zeros(1, dtype=np.int64), np.zeros(1)
+    _reset_search(free, g, pred, closed, shut, to_goal)
+    chain = search.grid_astar(n, axes[0], axes[1], free, banned, moves, lengths, starts,
+                              start_w, goals, goal_w, g0, g1, g, pred, closed, shut,
+                              to_goal)  # fmt: skip
+    verified = {-1}  # the edges checked valid (u * n * n + v), none yet
+    a, b = np.empty((1, 2)), np.empty((1, 2))
+    ok = np.empty(1, dtype=np.bool_)
+    for _ in range(repairs):
+        if not len(chain):
+            return none
+        bad = [0] * 0
+        for k in range(len(chain) - 1):
+            u, v = chain[k], chain[k + 1]
+            if u * n * n + v in verified:
+                continue
+            a[0, 0], a[0, 1] = axes[0][u // n], axes[1][u % n]
+            b[0, 0], b[0, 1] = axes[0][v // n], axes[1][v % n]
+            dense.segments_valid(arm, ra, dobs, dradii, dmargins, dlim, a, b, step, ok)
+            if ok[0]:
+                verified.add(u * n * n + v)
+            else:
+                bad.append(k)
+        if not len(bad):
+            return chain
+        for r in range(len(bad) - 1, -1, -1):  # later edges first: the earlier indices stay
+            k = bad[r]
+            u, v = chain[k], chain[k + 1]
+            di, dj = v // n - u // n, v % n - u % n
+            m = -1
+            for x in range(16):
+                if moves[0][x] == di and moves[1][x] == dj:
+                    m = x
+                    break
+            banned[u] |= 1 << m
+            banned[v] |= 1 << (m ^ 1)  # move 2x + 1 is move 2x backwards
+            one[0] = u
+            goal_one = np.full(1, v)
+            _reset_search(free, g, pred, closed, shut, to_goal)
+            detour = search.grid_astar(n, axes[0], axes[1], free, banned, moves, lengths, one,
+                                       zero, goal_one, zero, axes[0][v // n], axes[1][v % n], g,
+                                       pred, closed, shut, to_goal)  # fmt: skip
+            if not len(detour):
+                _reset_search(free, g, pred, closed, shut, to_goal)
+                chain = search.grid_astar(n, axes[0], axes[1], free, banned, moves, lengths,
+                                          starts, start_w, goals, goal_w, g0, g1, g, pred,
+                                          closed, shut, to_goal)  # fmt: skip
+                break
+            chain = chain[:k] + detour + chain[k + 2 :]
+    return none
+
+
+kernels.register(
+    globals(), ("_reset_search", "_near_free", "_share_a_component", "_seen_from", "_links",
+                "grid_chain"),
+)  # fmt: skip
 
 
 _RESULTS: LruCache[PlanResult] = LruCache("plan results", 4096)
@@ -205,6 +354,8 @@ class ExactGridPlanner:
             if checker_rows_apart(checker, self.grid, *near):
                 return None
         gm = grid_map(key, self.grid)
+        if kernels.compiled():
+            return self._grid_path_compiled(start, goal, checker, gm)
         grid = gm.grid
         close = [self._close_free(q, gm, checker) for q in ends]
         if not (close[0].size and close[1].size and gm.connected(*close)):
@@ -243,6 +394,23 @@ class ExactGridPlanner:
                     break
                 chain = chain[:k] + detour + chain[k + 2 :]
         return None
+
+    def _grid_path_compiled(self, start, goal, checker, gm: GridMap) -> np.ndarray | None:
+        """:meth:`_grid_path` after the map in one kernel (:func:`grid_chain`, the same
+        steps and floats)."""
+        limits, n, axes, cell, reach = quick._arm_tables(checker.arm, self.grid)[:5]
+        (s0, s1), (g0, g1) = start.tolist(), goal.tolist()
+        tables = search.move_arrays(*map(float, cell))
+        chain = grid_chain(
+            n, axes, cell, reach, gm.free, gm.labels, gm.slack_bound, checker.arm.kernel_args,
+            checker.kernel_limits, checker.kernel_obstacles, *checker.dense_args,
+            checker.dense_limits, s0, s1, checker.slack(s0, s1), g0, g1, checker.slack(g0, g1),
+            self.step, _INSIDE_RAD, _SURE_M, *tables, *search.kept_arrays(n * n), self.REPAIRS,
+        )  # fmt: skip
+        if not chain:
+            return None
+        at = np.array(chain)
+        return np.concatenate([start[None], gm.grid.nodes[at], goal[None]])
 
     def _close(self, q, grid: ConfigGrid, checker) -> np.ndarray:
         """Grid nodes (increasing) within two cells of ``q`` (max-norm)."""

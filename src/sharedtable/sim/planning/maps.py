@@ -73,6 +73,9 @@ class PoseDistances:
         self._link2 = np.empty((n, n))
         self._done = np.zeros(n, dtype=bool)
         self._radii = arm.radius + other.radius
+        # [m] how far link 2 moves at most from a row's node to the next (and_free_nodes)
+        lim = arm.q2_limits
+        self._node_step_m = arm.link2 * ((lim[1] - lim[0]) / (n - 1)) * (1.0 + 1e-6)
 
     @functools.cached_property
     def elbow_bound(self) -> np.ndarray:
@@ -107,7 +110,7 @@ class PoseDistances:
         p0, d1, a = self._links.link2
         and_free_nodes(
             self.n, self.link1, self.elbow_bound, self._radii, margin, self._done, self._link2,
-            p0, d1, a, self._obstacle, out,
+            p0, d1, a, self._obstacle, self._node_step_m, out,
         )  # fmt: skip
 
     def blocked_rows(self, margin: float) -> np.ndarray:
@@ -270,24 +273,50 @@ def _root(parent, x) -> int:
     return x
 
 
-def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, obstacle, out):
+def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, obstacle,
+                   node_step_m, out):  # fmt: skip
     """:meth:`PoseDistances.free` ANDed into ``out`` (n*n,), row by row (a kernel): a row whose
     link 1 is not clear is blocked, one whose elbow bound is clear is free, and the others'
-    link-2 distances (computed on first need into ``link2`` (n, n), marked in ``done`` (n,))
-    decide node by node; ``rr``: the radii sum [m]; the rest as :class:`PoseDistances` holds
+    link-2 distances decide node by node; ``rr``: the radii sum [m]; the rest as
+    :class:`PoseDistances` holds them.
+
+    Those distances are taken from ``link2`` (n, n) where computed already (``done`` (n,)),
+    else traced along the row: along a row only the hand turns about the elbow, so from one
+    node to the next no point of link 2 moves farther than ``node_step_m`` [m] (the link-2
+    length times the grid's ``q2`` spacing, with a relative margin of 1e-6), and a node whose
+    distance clears (or misses) the margin by more than ``k`` such steps (plus
+    :data:`_BOUND_SLACK_M` for round-off) decides the next ``k`` nodes the same way without
+    their distances: the mask the computed distances give (tested), from about a quarter of
     them."""
     for i in range(n):
         if not link1[i] - rr >= margin:
             for j in range(n):
                 out[i * n + j] = False
         elif not elbow_bound[i] - rr >= margin:
-            if not done[i]:
-                lo, hi = i * n, (i + 1) * n
-                kernels.distances_to_links(p0[:, lo:hi], d1[:, lo:hi], a[lo:hi], obstacle, link2[i])
-                done[i] = True
-            for j in range(n):
-                if not link2[i, j] - rr >= margin:
-                    out[i * n + j] = False
+            if done[i]:
+                for j in range(n):
+                    if not link2[i, j] - rr >= margin:
+                        out[i * n + j] = False
+                continue
+            j = 0
+            while j < n:
+                k = i * n + j
+                px, py, ux, uy, ua = p0[0, k], p0[1, k], d1[0, k], d1[1, k], a[k]
+                o = obstacle
+                d = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0, 0], o[1, 0], o[2, 0],
+                                                 o[3, 0], o[4, 0])  # fmt: skip
+                x = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0, 1], o[1, 1], o[2, 1],
+                                                 o[3, 1], o[4, 1])  # fmt: skip
+                if x < d:
+                    d = x
+                blocked = not d - rr >= margin
+                gap = abs(d - rr - margin) - _BOUND_SLACK_M
+                ahead = gap / node_step_m if gap > 0.0 else 0.0
+                last = n - 1 if ahead >= n else min(n - 1, j + int(ahead))
+                if blocked:
+                    for m in range(j, last + 1):
+                        out[i * n + m] = False
+                j = last + 1
 
 
 def elbow_bounds(n, ex, ey, obstacle, link2, slack, out) -> None:

@@ -94,9 +94,7 @@ def work_space(free, arrays: bool) -> tuple:
     an episode)."""
     nn = len(free)
     if arrays:
-        work = _kept(nn, lambda: (np.empty(nn + 2), np.empty(nn + 2, dtype=np.int64),
-                                  np.empty(nn + 2, dtype=np.bool_), np.empty(nn, dtype=np.bool_),
-                                  np.empty(nn)))  # fmt: skip
+        work = kept_arrays(nn)[1:]
         g, pred, closed, shut, to_goal = work
         g.fill(math.inf)
         pred.fill(-1)
@@ -106,6 +104,17 @@ def work_space(free, arrays: bool) -> tuple:
         return work
     return ([math.inf] * (nn + 2), [-1] * (nn + 2), [False] * (nn + 2),
             [not f for f in free], [math.inf] * nn)  # fmt: skip
+
+
+def kept_arrays(nn: int) -> tuple[np.ndarray, ...]:
+    """The ban mask and the search state of :func:`work_space` (arrays) for ``nn`` grid
+    nodes, as kept for this thread, *not* filled: for a kernel that fills them itself
+    (:func:`~sharedtable.sim.planning.exact.grid_chain`)."""
+    banned = _kept(("bans", nn), lambda: np.empty(nn, dtype=np.int64))
+    work = _kept(nn, lambda: (np.empty(nn + 2), np.empty(nn + 2, dtype=np.int64),
+                              np.empty(nn + 2, dtype=np.bool_), np.empty(nn, dtype=np.bool_),
+                              np.empty(nn)))  # fmt: skip
+    return (banned, *work)
 
 
 _WORK = threading.local()  # per thread, by grid size: the arrays of :func:`work_space`, the bans
