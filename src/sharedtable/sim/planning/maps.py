@@ -226,41 +226,50 @@ def four_labels(n, free, out) -> int:
     """The 4-connected components of the free nodes ``free`` (n*n,) of an ``n`` x ``n`` grid
     into ``out`` (n*n,) int32, and how many (a kernel): 0 where not free, else 1, 2, ... in
     the order of each component's first node in raster order, which is how
-    ``scipy.ndimage.label`` numbers them (the same labels, tested). One raster pass joins
-    each free node's provisional label with the ones above and to its left (union-find, the
-    smaller root kept), a second numbers the roots."""
-    parent = np.empty(n * n + 1, dtype=np.int32)
-    made = 1
+    ``scipy.ndimage.label`` numbers them (the same labels, tested).
+
+    By runs: each row's maximal runs of free nodes are joined with the runs of the row above
+    that share a column with them (union-find, the smaller root kept); the components are
+    then numbered in the order of their first runs (a component's first node in raster
+    order starts its first run), and the runs written out."""
+    start = np.empty(n * n // 2 + n, dtype=np.int64)  # each run's first node, raster order
+    stop = np.empty(n * n // 2 + n, dtype=np.int64)  # and one past its last
+    parent = np.empty(n * n // 2 + n, dtype=np.int32)
+    runs = 0
+    above0 = above1 = 0  # the runs of the row above: indices above0 .. above1 - 1
     for i in range(n):
-        for j in range(n):
-            k = i * n + j
-            if not free[k]:
-                out[k] = 0
+        row0 = runs
+        j = 0
+        while j < n:
+            if not free[i * n + j]:
+                j += 1
                 continue
-            up = out[k - n] if i > 0 else 0
-            left = out[k - 1] if j > 0 else 0
-            if up == 0 and left == 0:
-                parent[made] = made
-                out[k] = made
-                made += 1
-            elif up == 0:
-                out[k] = left
-            else:
-                out[k] = up
-                if left != 0 and left != up:
-                    a, b = _root(parent, up), _root(parent, left)
-                    if a < b:
-                        parent[b] = a
-                    elif b < a:
-                        parent[a] = b
-    final = np.zeros(made, dtype=np.int32)
+            a = j
+            while j < n and free[i * n + j]:
+                j += 1
+            start[runs], stop[runs], parent[runs] = i * n + a, i * n + j, runs
+            for r in range(above0, above1):  # those above sharing a column with a .. j - 1
+                ra, rb = start[r] - (i - 1) * n, stop[r] - (i - 1) * n
+                if ra < j and a < rb:
+                    x, y = _root(parent, r), _root(parent, runs)
+                    if x < y:
+                        parent[y] = x
+                    elif y < x:
+                        parent[x] = y
+            runs += 1
+        above0, above1 = row0, runs
+    final = np.zeros(runs, dtype=np.int32)
     count = 0
+    for r in range(runs):
+        root = _root(parent, r)
+        if final[root] == 0:
+            count += 1
+            final[root] = count
+        final[r] = final[root]
     for k in range(n * n):
-        if out[k]:
-            r = _root(parent, out[k])
-            if final[r] == 0:
-                count += 1
-                final[r] = count
+        out[k] = 0
+    for r in range(runs):
+        for k in range(start[r], stop[r]):
             out[k] = final[r]
     return count
 
