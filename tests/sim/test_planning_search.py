@@ -446,7 +446,8 @@ def test_compiled_maps_give_numpys_masks_and_bounds_below(compiled, arms):
     """The maps compiled have numpy's free nodes and its rows' elbow bounds (the same floats),
     and node slack bounds no higher than numpy's: the compiled map traces the rows whose
     link-2 distances numpy computes, so it keeps none of them and bounds their nodes by the
-    elbow bound (seeded obstacle poses and margins)."""
+    elbow bound (seeded obstacle poses and margins); the rows' bounds are no higher than
+    their nodes'."""
     g, robot, human = arms
     rng = np.random.default_rng(34)
     rest = (robot, human, tuple(map(float, g.rest_configuration(Owner.HUMAN))), 0.095)
@@ -459,6 +460,8 @@ def test_compiled_maps_give_numpys_masks_and_bounds_below(compiled, arms):
     def bounds():
         clear_caches()
         maps = [_compute_grid_map(key, 96) for key in keys]  # computes some rows' link 2
+        for m in maps:  # the rows' bounds (the compiled search's) bound their nodes' bounds
+            assert np.all(m.row_slack_bound[:, None] <= m.slack_bound.reshape(96, 96))
         return [(m.slack_bound, [pose_distances(*c[:3], 96).elbow_bound for c in m.constraints],
                  m.free) for m in maps]  # fmt: skip
 

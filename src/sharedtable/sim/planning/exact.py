@@ -119,12 +119,12 @@ def _share_a_component(labels, a, b) -> bool:
 def _seen_from(arm, limits, obstacles, q0, q1, s_q, cand, n, axes, bound, step, inside, sure):
     """The nodes of ``cand`` that ``(q0, q1)`` sees in a straight valid line
     (:meth:`ExactGridPlanner._visible`, compiled: :func:`~sharedtable.sim.planning.dense.
-    visible_nodes` on them)."""
+    visible_nodes` on them, ``bound`` (n,) a lower bound of each grid row's slacks)."""
     nodes = np.empty((len(cand), 2))
     bounds = np.empty(len(cand))
     for k in range(len(cand)):
         nodes[k, 0], nodes[k, 1] = axes[0][cand[k] // n], axes[1][cand[k] % n]
-        bounds[k] = bound[cand[k]]
+        bounds[k] = bound[cand[k] // n]
     ok = np.empty(len(cand), dtype=np.bool_)
     dense.visible_nodes(arm, limits, obstacles, q0, q1, s_q, nodes, bounds, step, inside, sure,
                         ok)  # fmt: skip
@@ -152,7 +152,8 @@ def grid_chain(n, axes, cell, reach, free, labels, bound, arm, limits, obstacles
     the verified grid path from ``(s0, s1)`` to ``(g0, g1)`` [rad] (their slacks ``s_slack``,
     ``g_slack`` [m]), in order; empty: none. The same steps and floats: the free nodes near
     each end and the component test (``labels``), the nodes each end sees (``bound`` the
-    map's slack bounds; ``arm``, ``limits``, ``obstacles`` as
+    map's rows' slack bounds, :attr:`~sharedtable.sim.planning.maps.GridMap.row_slack_bound`:
+    the same nodes, as any lower bound gives; ``arm``, ``limits``, ``obstacles`` as
     :func:`~sharedtable.sim.planning.dense.visible_nodes` takes them) and the test again, the
     search (:func:`~sharedtable.sim.planning.search.grid_astar`; ``moves``, ``lengths``,
     the bans ``banned`` and the state ``g`` .. ``to_goal`` as it takes them, filled here:
@@ -402,7 +403,7 @@ class ExactGridPlanner:
         (s0, s1), (g0, g1) = start.tolist(), goal.tolist()
         tables = search.move_arrays(*map(float, cell))
         chain = grid_chain(
-            n, axes, cell, reach, gm.free, gm.labels, gm.slack_bound, checker.arm.kernel_args,
+            n, axes, cell, reach, gm.free, gm.labels, gm.row_slack_bound, checker.arm.kernel_args,
             checker.kernel_limits, checker.kernel_obstacles, *checker.dense_args,
             checker.dense_limits, s0, s1, checker.slack(s0, s1), g0, g1, checker.slack(g0, g1),
             self.step, _INSIDE_RAD, _SURE_M, *tables, *search.kept_arrays(n * n), self.REPAIRS,

@@ -187,6 +187,20 @@ class GridMap:
         out.flags.writeable = False
         return out
 
+    @functools.cached_property
+    def row_slack_bound(self) -> np.ndarray:
+        """(n,) per grid row a lower bound [m] of its nodes' slacks, no higher than their
+        :attr:`slack_bound`: the least over the constraints of the row's link-1 distance or
+        elbow bound (which bounds every link-2 distance of the row), less the radii and the
+        margin (the compiled search's, :func:`~sharedtable.sim.planning.exact.grid_chain`)."""
+        out = None
+        for arm, other, q_other, margin in self.constraints:
+            d = pose_distances(arm, other, q_other, self.grid.n)
+            slack = np.minimum(d.link1, d.elbow_bound) - (arm.radius + other.radius) - margin
+            out = slack if out is None else np.minimum(out, slack)
+        out.flags.writeable = False
+        return out
+
     def connected(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Does some free node of ``a`` share a connected component with some of ``b``?"""
         labels = self.labels
