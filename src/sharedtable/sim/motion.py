@@ -174,7 +174,8 @@ class MotionPlanner:
         geometry: the table and arms.
         config: the simulator parameters.
         planner: a joint-space planner (``plan(start, goal, checker, rng)``).
-        rng: the planners' generator.
+        rng: the planners' generator (None for a planner that draws nothing: one whose
+            ``deterministic`` is true).
         release_m: [m] the safety model's release clearance (``SafetyModel.release_clearance_m``;
             None: the config's resume distance).
     """

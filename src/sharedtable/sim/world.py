@@ -149,10 +149,12 @@ class World:
         if seed is not None:
             self.seed = seed
         g, c = self.geometry, self.config
-        # The seed's streams: [0] the policies (simulate_episode), [1] the planners, [2] the
-        # human's timing (drawn from only when the timing is not deterministic).
-        streams = np.random.SeedSequence(self.seed).spawn(3)
-        rng = np.random.default_rng(streams[1])
+        # The seed's streams (children of SeedSequence(seed): SeedSequence(seed).spawn(3)[k]
+        # is SeedSequence(seed, spawn_key=(k,))): [0] the policies (simulate_episode), [1] the
+        # planners (made only for a planner that draws: one that says it is deterministic
+        # gets None), [2] the human's timing (drawn from only when it is not deterministic).
+        same_answers = getattr(self.planner, "deterministic", False)
+        rng = None if same_answers else np.random.default_rng(_stream(self.seed, 1))
         self.state = self.layout.state
         self.time_s = 0.0
         self.turns = 0
@@ -161,8 +163,8 @@ class World:
         self.monitor = make_safety_model(self.safety, context, self.safety_options)
         self.motion = MotionPlanner(g, c, self.planner, rng, self.monitor.release_clearance_m)
         # a plug-in planner that does not say is not taken as deterministic
-        same_answers = getattr(self.planner, "deterministic", False)
-        self.phases = PhaseMachine(self.motion, c, np.random.default_rng(streams[2]), same_answers)
+        self.phases = PhaseMachine(self.motion, c, np.random.default_rng(_stream(self.seed, 2)),
+                                   same_answers)  # fmt: skip
         self.human_motion = HUMAN_MOTIONS.get(c.human_motion)(self.phases, self.motion, c)
         self.log = StepLog()
         self._last_clearance: tuple[float, tuple, tuple] | None = None
@@ -388,6 +390,11 @@ class World:
         """Put down the block an arm released in this step (the board changes at release)."""
         if block is not None:
             self.state = self.state.moved(block, ag.action.target)
+
+
+def _stream(seed: int, k: int) -> np.random.SeedSequence:
+    """Stream ``k`` of ``seed``: ``SeedSequence(seed).spawn(k + 1)[k]``, made alone."""
+    return np.random.SeedSequence(seed, spawn_key=(k,))
 
 
 @functools.lru_cache(maxsize=64)

@@ -50,9 +50,9 @@ class PlanResult:
 
 class Planner(Protocol):
     """A joint-space planner. ``deterministic``: it answers the same query the same way every
-    time (no ``rng`` drawn), so the simulator may skip a failed query asked again unchanged
-    (:meth:`~sharedtable.sim.motion.PhaseMachine.retry`); a plug-in without the attribute is
-    taken as not deterministic."""
+    time (no ``rng`` drawn: the world passes ``rng=None``), so the simulator may skip a failed
+    query asked again unchanged (:meth:`~sharedtable.sim.motion.PhaseMachine.retry`); a
+    plug-in without the attribute is taken as not deterministic."""
 
     name: str
     deterministic: bool
@@ -62,7 +62,7 @@ class Planner(Protocol):
         start: np.ndarray,
         goal: np.ndarray,
         checker: StateChecker,
-        rng: np.random.Generator,
+        rng: np.random.Generator | None,
     ) -> PlanResult: ...
 
 
