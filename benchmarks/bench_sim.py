@@ -74,7 +74,8 @@ def _clear_planning_caches() -> None:
 
 def record_queries(seeds: int) -> list:
     """Every (start, goal, checker) the simulator asked its planner in seeded hard episodes
-    (recorded at the planner class, whatever drives the world)."""
+    (recorded at the planner class, whatever drives the world), the planner's answers without
+    a search switched off (a tree that has them would otherwise ask only its searches)."""
     from sharedtable.layout import load_layout
     from sharedtable.sim.planning.exact import ExactGridPlanner
     from sharedtable.sim.world import simulate_episode
@@ -87,13 +88,18 @@ def record_queries(seeds: int) -> list:
         queries.append((np.array(start), np.array(goal), checker))
         return inner(self, start, goal, checker, rng)
 
+    quick = getattr(ExactGridPlanner, "quick_answers", None)
     ExactGridPlanner.plan = spy
+    if quick is not None:
+        ExactGridPlanner.quick_answers = lambda self: None
     try:
         for robot in ("task-oriented", "supportive"):
             for seed in range(seeds):
                 simulate_episode(lay, robot, "closest", "exact", seed)
     finally:
         ExactGridPlanner.plan = inner
+        if quick is not None:
+            ExactGridPlanner.quick_answers = quick
     return queries
 
 

@@ -465,9 +465,9 @@ def requested() -> bool:
 
 
 # Runs per process from which the experiment runner compiles the kernels: compiling costs a
-# process about 0.5 s (after the one-time compilation) and saves about 23 ms per run of the
+# process about 0.5 s (after the one-time compilation) and saves about 24 ms per run of the
 # paper's experiment with the stochastic human, 12 ms with the closest-first one, so it pays
-# from about 22 and 41 runs (``benchmarks/bench_kernels.py [--human closest]``;
+# from about 22 and 44 runs (``benchmarks/bench_kernels.py [--human closest]``;
 # docs/simulation.md, *Compiled kernels*).
 MIN_RUNS_PER_PROCESS = 50
 
