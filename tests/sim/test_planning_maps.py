@@ -263,6 +263,17 @@ def full_grid_distances(arm, other, q_other) -> np.ndarray:
     return out
 
 
+def _pose_clearances(arms, owner, u0, u1):
+    """A :class:`PoseDistances` of ``owner``'s arm against the other at the pose ``(u0, u1)``
+    of its joint ranges, and every node's clearance by the full-grid kernel [m]."""
+    g, robot, human = arms
+    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
+    lim = other.limits
+    q_other = (lim[0, 0] + u0 * (lim[0, 1] - lim[0, 0]), lim[1, 0] + u1 * (lim[1, 1] - lim[1, 0]))
+    full = full_grid_distances(arm, other, q_other) - (arm.radius + other.radius)
+    return PoseDistances(arm, other, q_other, N), full
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     st.sampled_from(list(Owner)),
@@ -273,12 +284,7 @@ def full_grid_distances(arm, other, q_other) -> np.ndarray:
 def test_row_bounded_distances_give_the_full_maps(arms, owner, u0, u1, margins):
     """The free nodes of a pose, margin after margin on one (lazily filled) object, are bit
     for bit those of every node's distance by the full-grid kernel; the bound spares rows."""
-    g, robot, human = arms
-    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
-    lim = other.limits
-    q_other = (lim[0, 0] + u0 * (lim[0, 1] - lim[0, 0]), lim[1, 0] + u1 * (lim[1, 1] - lim[1, 0]))
-    full = full_grid_distances(arm, other, q_other) - (arm.radius + other.radius)
-    pd = PoseDistances(arm, other, q_other, N)
+    pd, full = _pose_clearances(arms, owner, u0, u1)
     for m in [*margins, 0.02, 0.0]:
         assert np.array_equal(pd.free(m), full >= m)
     done = pd._done  # the rows whose link-2 distances were computed
@@ -297,12 +303,7 @@ def test_rows_traced_along_give_the_full_maps(arms, owner, u0, u1, margin):
     whose link-2 distances are not known, a node deciding its neighbours while its distance
     clears or misses the margin by their steps: bit for bit the mask of every node's
     distance, and no row's distances are kept."""
-    g, robot, human = arms
-    arm, other = (robot, human) if owner is Owner.ROBOT else (human, robot)
-    lim = other.limits
-    q_other = (lim[0, 0] + u0 * (lim[0, 1] - lim[0, 0]), lim[1, 0] + u1 * (lim[1, 1] - lim[1, 0]))
-    full = full_grid_distances(arm, other, q_other) - (arm.radius + other.radius)
-    pd = PoseDistances(arm, other, q_other, N)
+    pd, full = _pose_clearances(arms, owner, u0, u1)
     out = np.ones(N * N, dtype=bool)
     p0, d1, a = pd._links.link2
     kernels.interpreted["and_free_nodes"](
