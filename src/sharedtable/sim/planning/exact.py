@@ -159,7 +159,7 @@ def grid_chain(n, axes, cell, reach, free, labels, bound, arm, limits, obstacles
     the bans ``banned`` and the state ``g`` .. ``to_goal`` as it takes them, filled here:
     :func:`~sharedtable.sim.planning.search.kept_arrays`), then at most
     ``repairs`` rounds of the dense check of the path's edges (``ra`` .. ``dlim`` as
-    :func:`~sharedtable.sim.planning.dense.segments_valid` takes them) and the repair of
+    :func:`~sharedtable.sim.planning.dense.segment_ok` takes them) and the repair of
     each clipping edge."""
     none = [0] * 0
     banned[:] = 0
@@ -181,8 +181,6 @@ def grid_chain(n, axes, cell, reach, free, labels, bound, arm, limits, obstacles
                               start_w, goals, goal_w, g0, g1, g, pred, closed, shut,
                               to_goal)  # fmt: skip
     verified = {-1}  # the edges checked valid (u * n * n + v), none yet
-    a, b = np.empty((1, 2)), np.empty((1, 2))
-    ok = np.empty(1, dtype=np.bool_)
     for _ in range(repairs):
         if not len(chain):
             return none
@@ -191,10 +189,8 @@ def grid_chain(n, axes, cell, reach, free, labels, bound, arm, limits, obstacles
             u, v = chain[k], chain[k + 1]
             if u * n * n + v in verified:
                 continue
-            a[0, 0], a[0, 1] = axes[0][u // n], axes[1][u % n]
-            b[0, 0], b[0, 1] = axes[0][v // n], axes[1][v % n]
-            dense.segments_valid(arm, ra, dobs, dradii, dmargins, dlim, a, b, step, ok)
-            if ok[0]:
+            if dense.segment_ok(arm, ra, dobs, dradii, dmargins, dlim, axes[0][u // n],
+                                axes[1][u % n], axes[0][v // n], axes[1][v % n], step):  # fmt: skip
                 verified.add(u * n * n + v)
             else:
                 bad.append(k)
@@ -203,12 +199,7 @@ def grid_chain(n, axes, cell, reach, free, labels, bound, arm, limits, obstacles
         for r in range(len(bad) - 1, -1, -1):  # later edges first: the earlier indices stay
             k = bad[r]
             u, v = chain[k], chain[k + 1]
-            di, dj = v // n - u // n, v % n - u % n
-            m = -1
-            for x in range(16):
-                if moves[0][x] == di and moves[1][x] == dj:
-                    m = x
-                    break
+            m = search.move_between(n, u, v, moves)
             banned[u] |= 1 << m
             banned[v] |= 1 << (m ^ 1)  # move 2x + 1 is move 2x backwards
             one[0] = u

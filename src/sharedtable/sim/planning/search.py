@@ -203,4 +203,4 @@ def grid_astar(n, ax0, ax1, free, banned, moves, lengths, starts, start_w, goals
     return chain
 
 
-kernels.register(globals(), ("grid_astar",))
+kernels.register(globals(), ("grid_astar", "move_between"))
