@@ -369,9 +369,11 @@ def test_compiled_grid_path_gives_the_interpreted_paths(compiled, arms, monkeypa
         exact._GridSearch, "ban", lambda self, a, b: bans.append(a) or ban(self, a, b)
     )
     compiled._LOADED["compiled"] = False
-    try:
+    try:  # the interpreted steps, their search interpreted too (on lists, as they call it)
         clear_caches()
-        expected = [planner._grid_path(*case) for case in cases]
+        with monkeypatch.context() as m:
+            m.setattr(search, "grid_astar", PY["grid_astar"])
+            expected = [planner._grid_path(*case) for case in cases]
     finally:
         compiled._LOADED["compiled"] = True
     clear_caches()
