@@ -332,23 +332,28 @@ class World:
         if hum_coast is None:
             return
         rob = self.agents[Owner.ROBOT]
-        rob_coast = STILL if monitor.stopped else self.phases.coast(rob)
         c = self.config
+        # A standing human's retries are ordinary where its model can tell what such a retry
+        # leaves (its retry_query). Without that, a retry due now (or the time limit) makes
+        # the next step an event: no leap (ordinary_steps would find none).
+        human_query = None
+        if hum_coast.until_time_s < math.inf and not hum_coast.advances:
+            ask = getattr(self.human_motion, "retry_query", None)
+            human_query = None if ask is None else ask(hum, rob)
+        if human_query is None and not self.time_s < min(c.max_episode_s, hum_coast.until_time_s):
+            return
+        rob_coast = STILL if monitor.stopped else self.phases.coast(rob)
         # A blocked robot's retries that would fail at once (the same query, with the human
         # standing still through the leap: no path to follow) are ordinary steps; so is the
         # end of either arm's path where it runs into a dwell (its coast's then_dwell_s).
-        # The other retries are ordinary where the planner's answer without a search, asked
-        # in the leap, finds none (robot_query); so are a standing human's, where its model
-        # can tell what such a retry leaves (its retry_query).
-        wait, query, human_query = 0.0, None, None
+        # The robot's other retries are ordinary where the planner's answer without a search,
+        # asked in the leap, finds none (robot_query).
+        wait, query = 0.0, None
         if rob_coast.traj is None and rob_coast.until_time_s < math.inf:
             if hum_coast.traj is None and self.phases.retry_fails(rob, hum):
                 wait = c.replan_wait_s
             else:
                 query = self.motion.retry_query(rob, hum)
-        if hum_coast.until_time_s < math.inf and not hum_coast.advances:
-            ask = getattr(self.human_motion, "retry_query", None)
-            human_query = None if ask is None else ask(hum, rob)
         leap = ordinary_steps(
             rob,
             rob_coast,
