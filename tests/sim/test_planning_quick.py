@@ -92,7 +92,7 @@ def test_first_answer_follows_the_planners_rules_goal_by_goal(compiled, layouts)
         if kind == quick.SEARCH:
             assert statuses[first] in {"solved", "no-path"}
         if k < 30:
-            tables = quick._arm_tables(arm, N)
+            tables = quick.arm_tables(arm, N)
             keep_args = (True, *rest_q, 0.1) if keep else (False, 0.0, 0.0, 0.1)
             by_python = kernels.interpreted["first_answer"](
                 arm.kernel_args, arm.radius, tables[0], *start, other.kernel_args,

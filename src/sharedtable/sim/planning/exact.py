@@ -390,7 +390,7 @@ class ExactGridPlanner:
     def _grid_path_compiled(self, start, goal, checker, gm: GridMap) -> np.ndarray | None:
         """:meth:`_grid_path` after the map in one kernel (:func:`grid_chain`, the same
         steps and floats)."""
-        limits, n, axes, cell, reach = quick._arm_tables(checker.arm, self.grid)[:5]
+        _, n, axes, cell, reach = quick.arm_tables(checker.arm, self.grid)[:5]
         (s0, s1), (g0, g1) = start.tolist(), goal.tolist()
         tables = search.move_arrays(*map(float, cell))
         chain = grid_chain(

@@ -176,7 +176,7 @@ class QuickAnswers:
     def query(self, arm, q, other, margin, goals, keep_q=None, keep_margin=0.0) -> tuple:
         """:meth:`first`'s query with the obstacle's configuration left open: the arguments
         :func:`answer` takes (a tuple the kernels index)."""
-        limits, n, axes, cell, reach, p0, d1, sq = _arm_tables(arm, self.grid)
+        limits, n, axes, cell, reach, p0, d1, sq = arm_tables(arm, self.grid)
         keep = keep_q is not None
         k0, k1 = keep_q if keep else (0.0, 0.0)
         return (arm.kernel_args, arm.radius, limits, q[0], q[1], other.kernel_args,
@@ -198,7 +198,7 @@ kernels.register(globals(), ("answer",))
 
 
 @functools.lru_cache(maxsize=16)
-def _arm_tables(arm, n: int) -> tuple:
+def arm_tables(arm, n: int) -> tuple:
     """An arm's joint limits [rad] and its ``n`` grid's tables as :func:`first_answer` takes
     them (read-only arrays, made once per process)."""
     g, reach = arm_grid(arm, n)  # the planner's own grid and near reach
