@@ -29,14 +29,14 @@ def clearance_to(arm, ra, obstacle, radius, q0, q1) -> float:
     its floats (the arithmetic of :func:`config_slack`)."""
     bx, by, h, l1, l2 = arm
     px, py, u1x, u1y, s1, ex, ey, u2x, u2y, s2 = kernels.arm_links(bx, by, h, l1, l2, q0, q1)
-    d = _to_links(px, py, u1x, u1y, s1, obstacle)
-    x = _to_links(ex, ey, u2x, u2y, s2, obstacle)
+    d = to_links(px, py, u1x, u1y, s1, obstacle)
+    x = to_links(ex, ey, u2x, u2y, s2, obstacle)
     if x < d:  # numpy.minimum of the two links' distances (no NaN here)
         d = x
     return d - ra - radius
 
 
-def _to_links(px, py, ux, uy, ua, o) -> float:
+def to_links(px, py, ux, uy, ua, o) -> float:
     """The distance [m] of one segment to the nearer of two links: one column of
     :func:`sharedtable.kernels.distances_to_links`."""
     pre = kernels.segment_distance_pre
@@ -56,8 +56,8 @@ def config_slack(bx, by, h, l1, l2, ra, obstacles, radii, margins, q0, q1) -> fl
     least = math.inf
     for c in range(len(margins)):
         o = obstacles[c]
-        d = _to_links(px, py, u1x, u1y, s1, o)
-        x = _to_links(ex, ey, u2x, u2y, s2, o)
+        d = to_links(px, py, u1x, u1y, s1, o)
+        x = to_links(ex, ey, u2x, u2y, s2, o)
         if x < d:  # numpy.minimum of the two links' distances (no NaN here)
             d = x
         clear = d - ra - radii[c]
@@ -234,7 +234,7 @@ kernels.register(
     (
         "config_slack",
         "clearance_to",
-        "_to_links",
+        "to_links",
         "segment_ok",
         "segments_valid",
         "corner_cuts",

@@ -24,6 +24,7 @@ import numpy as np
 
 from sharedtable import kernels
 from sharedtable.geometry import ArmGeometry, segment_distance_to_links
+from sharedtable.sim.planning import dense
 from sharedtable.sim.planning.cache import LruCache
 from sharedtable.sim.planning.grid import ConfigGrid, config_grid, grid_links
 
@@ -309,8 +310,7 @@ def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, ob
     length times the grid's ``q2`` spacing, with a relative margin of 1e-6), and a node whose
     distance clears (or misses) the margin by more than ``k`` such steps (plus
     :data:`_BOUND_SLACK_M` for round-off) decides the next ``k`` nodes the same way without
-    their distances: the mask the computed distances give (tested), from about a quarter of
-    them."""
+    their distances: the mask the computed distances give (tested)."""
     for i in range(n):
         if not link1[i] - rr >= margin:
             for j in range(n):
@@ -324,14 +324,7 @@ def and_free_nodes(n, link1, elbow_bound, rr, margin, done, link2, p0, d1, a, ob
             j = 0
             while j < n:
                 k = i * n + j
-                px, py, ux, uy, ua = p0[0, k], p0[1, k], d1[0, k], d1[1, k], a[k]
-                o = obstacle
-                d = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0, 0], o[1, 0], o[2, 0],
-                                                 o[3, 0], o[4, 0])  # fmt: skip
-                x = kernels.segment_distance_pre(px, py, ux, uy, ua, o[0, 1], o[1, 1], o[2, 1],
-                                                 o[3, 1], o[4, 1])  # fmt: skip
-                if x < d:
-                    d = x
+                d = dense.to_links(p0[0, k], p0[1, k], d1[0, k], d1[1, k], a[k], obstacle)
                 blocked = not d - rr >= margin
                 gap = abs(d - rr - margin) - _BOUND_SLACK_M
                 ahead = gap / node_step_m if gap > 0.0 else 0.0
